@@ -1,0 +1,664 @@
+"""Static and periodic steady-state response.
+
+The forced response is the periodic steady state of the linear time-periodic
+system
+
+    M Ẍ + C Ẋ + (Kb + Σ k_m(t) V_m V_mᵀ) X = F0 + Σ k_m(t) e_m(t) V_m
+
+by harmonic balance (Hill's method).  Three facts make it fast and exact:
+
+* in the elastic modal coordinates of the mean stiffness (the free rotation is
+  excluded exactly: no mesh, load or damping acts on it) everything but the
+  stiffness variation is diagonal;
+* the variation ``ka·sin(ωt+φk)`` couples harmonic h only to h ± 1, through the
+  mesh deflections ``y_m = V_mᵀ X``: the unknowns reduce to ``n_mesh`` numbers
+  per harmonic, solved by a block-tridiagonal sweep;
+* the solution is real, so harmonics ``h < 0`` are the conjugates of ``h > 0``.
+
+Harmonic coefficients use the two-sided convention
+``x(t) = c_0 + 2·Re Σ_{h≥1} c_h·exp(i·h·ω·t)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import ConvergenceError, ModelError
+
+if TYPE_CHECKING:
+    from .assembly import Assembly
+    from .system import GearSystem
+
+__all__ = [
+    "ForcedResponse",
+    "StaticResponse",
+    "TimeHistory",
+    "forced_response",
+    "static_response",
+]
+
+#: Harmonic counts tried in turn until two successive ones agree.
+HARMONIC_LADDER = (4, 6, 8, 11, 14, 18, 23, 28, 32)
+#: The most harmonics a response may use.
+MAX_HARMONICS = 32
+
+ProgressCallback = Callable[[int, int], None]
+
+
+# --------------------------------------------------------------------------- inputs
+def as_frequencies(frequencies_hz: float | Sequence[float] | np.ndarray, name: str = "frequencies_hz") -> np.ndarray:
+    """Validate mesh frequencies: a non-empty 1-D list of positive finite numbers."""
+    try:
+        values = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be numbers, got {frequencies_hz!r}", field=name, value=frequencies_hz) from None
+    if values.ndim != 1 or values.size == 0:
+        raise ModelError(f"{name} must be a non-empty list of numbers", field=name, value=frequencies_hz)
+    bad = ~np.isfinite(values) | (values <= 0)
+    if bad.any():
+        first = values[np.argmax(bad)]
+        raise ModelError(f"{name} must be positive and finite, got {first!r}", field=name, value=float(first))
+    return values
+
+
+def dof_indices(system: GearSystem, outputs: Sequence[str] | None) -> list[int]:
+    """Indices of the named DOFs (all DOFs when ``outputs`` is None)."""
+    if outputs is None:
+        return list(range(system.n_dof))
+    return [system.dof_index(name) for name in outputs]
+
+
+# --------------------------------------------------------------------------- static
+@dataclass(frozen=True, eq=False)
+class StaticResponse:
+    """Static deflection under the torques and the mean mesh stiffness.
+
+    Attributes
+    ----------
+    displacement_m : ndarray, shape (n_dof,)
+        With no free-rotation component.
+    mesh_deflection_m : ndarray, shape (n_mesh,)
+        δ0 = Vᵀ X0 (positive: compression).
+    mesh_force_n : ndarray, shape (n_mesh,)
+        km·δ0 along the line of action.
+    torques_nm : dict
+        Torque on every gear (outputs from the balance).
+    """
+
+    dof_names: tuple[str, ...]
+    mesh_names: tuple[str, ...]
+    displacement_m: np.ndarray
+    mesh_deflection_m: np.ndarray
+    mesh_force_n: np.ndarray
+    torques_nm: dict[str, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "dof_names": list(self.dof_names),
+            "mesh_names": list(self.mesh_names),
+            "displacement_m": dict(zip(self.dof_names, self.displacement_m.tolist(), strict=True)),
+            "mesh_deflection_m": dict(zip(self.mesh_names, self.mesh_deflection_m.tolist(), strict=True)),
+            "mesh_force_n": dict(zip(self.mesh_names, self.mesh_force_n.tolist(), strict=True)),
+            "torques_nm": dict(self.torques_nm),
+        }
+
+
+def _static_displacement(assembly: Assembly) -> np.ndarray:
+    omega2, shapes = assembly.elastic_modes
+    result: np.ndarray = shapes @ ((shapes.T @ assembly.static_load) / omega2)
+    return result
+
+
+def static_response(system: GearSystem) -> StaticResponse:
+    """Static mesh deflections and forces, and the static DOF displacements.
+
+    Examples
+    --------
+    >>> import helidyn
+    >>> static = helidyn.static_response(helidyn.reference_stage())
+    >>> [round(d * 1e6, 2) for d in static.mesh_deflection_m]  # µm, compression
+    [86.98, 86.98]
+    """
+    assembly = system.assembly
+    displacement = _static_displacement(assembly)
+    deflection = assembly.mesh_vectors @ displacement
+    return StaticResponse(
+        dof_names=system.dof_names,
+        mesh_names=system.mesh_names,
+        displacement_m=displacement,
+        mesh_deflection_m=deflection,
+        mesh_force_n=assembly.mean_stiffness * deflection,
+        torques_nm=system.torques_nm(),
+    )
+
+
+# --------------------------------------------------------------------------- time history
+@dataclass(frozen=True, eq=False)
+class TimeHistory:
+    """Sampled response: DOF displacements, mesh deflections and mesh forces.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n_t,)
+    displacement_m : ndarray, shape (n_t, n_dof)
+    mesh_deflection_m : ndarray, shape (n_t, n_mesh)
+        δ = Vᵀ X − e(t), the dynamic transmission error.
+    mesh_force_n : ndarray, shape (n_t, n_mesh)
+        k(t)·δ (positive: compression).
+    f_mesh_hz : float
+    velocity_m_per_s : ndarray or None
+        Present for time-integrated histories.
+    method : str
+        ``"harmonic-balance"``, ``"shooting"`` or ``"transient"``.
+    """
+
+    t_s: np.ndarray
+    dof_names: tuple[str, ...]
+    mesh_names: tuple[str, ...]
+    displacement_m: np.ndarray
+    mesh_deflection_m: np.ndarray
+    mesh_force_n: np.ndarray
+    f_mesh_hz: float
+    method: str
+    velocity_m_per_s: np.ndarray | None = None
+
+    def series(self, name: str) -> np.ndarray:
+        """Displacement of one DOF over time."""
+        return np.asarray(self.displacement_m[:, self._dof(name)])
+
+    def _dof(self, name: str) -> int:
+        try:
+            return self.dof_names.index(name)
+        except ValueError:
+            raise ModelError(f"unknown DOF {name!r}; DOF names are {', '.join(self.dof_names)}", field="outputs", value=name) from None
+
+    def rms(self, name: str) -> float:
+        """RMS of a DOF with its mean removed (the record should span whole periods)."""
+        x = self.series(name)
+        return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+
+    def to_dict(self, outputs: Sequence[str] | None = None) -> dict[str, Any]:
+        names = list(self.dof_names) if outputs is None else list(outputs)
+        return {
+            "f_mesh_hz": self.f_mesh_hz,
+            "method": self.method,
+            "t_s": self.t_s.tolist(),
+            "displacement_m": {name: self.series(name).tolist() for name in names},
+            "mesh_deflection_m": {m: self.mesh_deflection_m[:, i].tolist() for i, m in enumerate(self.mesh_names)},
+            "mesh_force_n": {m: self.mesh_force_n[:, i].tolist() for i, m in enumerate(self.mesh_names)},
+        }
+
+
+# --------------------------------------------------------------------------- harmonic balance
+@dataclass(frozen=True)
+class _Problem:
+    """What every harmonic-balance solve of one system needs, precomputed once."""
+
+    omega2: np.ndarray  # (r,) elastic modes
+    damping: np.ndarray  # (r,) 2ζω
+    shapes: np.ndarray  # (n, r)
+    participation: np.ndarray  # (n_mesh, r): U = V Φ
+    static_modal: np.ndarray  # (r,) Φᵀ F0
+    stiffness_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in ka·sin(ωt+φk)
+    mean_stiffness: np.ndarray  # (n_mesh,)
+    te_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in e(t)
+    excitation: np.ndarray  # (3, n_mesh) complex: harmonics 0, 1, 2 of k(t)·e(t)
+
+    @classmethod
+    def build(cls, system: GearSystem) -> _Problem:
+        assembly = system.assembly
+        omega2, shapes = assembly.elastic_modes
+        s_plus = assembly.stiffness_amplitude * np.exp(1j * assembly.stiffness_phase_rad) / 2j
+        e_plus = assembly.te_amplitude * np.exp(1j * assembly.te_phase_rad) / 2j
+        km = assembly.mean_stiffness
+        # (km + S+ e^{iωt} + S- e^{-iωt}) (E+ e^{iωt} + E- e^{-iωt}), with S- = conj(S+), E- = conj(E+).
+        excitation = np.array([2 * (s_plus * np.conj(e_plus)).real + 0j, km * e_plus, s_plus * e_plus])
+        return cls(
+            omega2=omega2,
+            damping=2 * system.damping_ratio * np.sqrt(omega2),
+            shapes=shapes,
+            participation=assembly.mesh_vectors @ shapes,
+            static_modal=shapes.T @ assembly.static_load,
+            stiffness_plus=s_plus,
+            mean_stiffness=km,
+            te_plus=e_plus,
+            excitation=excitation,
+        )
+
+
+def _solve_small(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Batched solve of tiny systems (closed form up to 2×2)."""
+    n = matrix.shape[-1]
+    if n == 1:
+        return rhs / matrix
+    if n == 2:
+        a, b = matrix[..., 0, 0], matrix[..., 0, 1]
+        c, d = matrix[..., 1, 0], matrix[..., 1, 1]
+        det = a * d - b * c
+        top = (d[..., None] * rhs[..., 0, :] - b[..., None] * rhs[..., 1, :]) / det[..., None]
+        bottom = (a[..., None] * rhs[..., 1, :] - c[..., None] * rhs[..., 0, :]) / det[..., None]
+        return np.stack([top, bottom], axis=-2)
+    result: np.ndarray = np.linalg.solve(matrix, rhs)
+    return result
+
+
+@dataclass(frozen=True, eq=False)
+class _Harmonics:
+    modal: np.ndarray  # (n_f, H+1, r) modal coordinates, harmonics 0..H
+    deflection: np.ndarray  # (n_f, H+1, n_mesh): y = Vᵀ X (without e)
+
+
+def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics:
+    """Harmonic balance at circular mesh frequencies ``omega`` with harmonics 0..H."""
+    n_f = omega.size
+    n_mesh, _ = problem.participation.shape
+    u = problem.participation
+    h = np.arange(n_harmonics + 1)
+    h_omega = omega[:, None] * h[None, :]  # (n_f, H+1)
+    # Modal dynamic stiffness, diagonal: ω_r² − (hω)² + i·2ζω_r·hω.
+    d = problem.omega2[None, None, :] - h_omega[..., None] ** 2 + 1j * problem.damping[None, None, :] * h_omega[..., None]
+    inv_d = 1.0 / d  # (n_f, H+1, r)
+    # Mesh receptance G_h = U diag(1/d_h) Uᵀ and the modal forcing f_h.
+    g_matrix = np.einsum("mr,fhr,nr->fhmn", u, inv_d, u, optimize=True)
+    forcing = np.zeros((n_f, n_harmonics + 1, u.shape[1]), dtype=complex)
+    forcing[:, 0, :] = problem.static_modal
+    for order in range(min(3, n_harmonics + 1)):
+        forcing[:, order, :] += problem.excitation[order] @ u
+    g_rhs = np.einsum("mr,fhr->fhm", u, inv_d * forcing, optimize=True)
+
+    s_plus = problem.stiffness_plus  # couples y_{h-1} into harmonic h
+    s_minus = np.conj(s_plus)  # couples y_{h+1} into harmonic h
+    eye = np.eye(n_mesh)
+    # Backward sweep: y_h = a_h + B_h y_{h-1} for h = H..1.
+    a = np.zeros((n_f, n_harmonics + 1, n_mesh), dtype=complex)
+    b = np.zeros((n_f, n_harmonics + 1, n_mesh, n_mesh), dtype=complex)
+    a_next = np.zeros((n_f, n_mesh), dtype=complex)
+    b_next = np.zeros((n_f, n_mesh, n_mesh), dtype=complex)
+    for k in range(n_harmonics, 0, -1):
+        g_sm = g_matrix[:, k] * s_minus[None, None, :]
+        w = eye + g_sm @ b_next
+        rhs = np.concatenate(
+            [(g_rhs[:, k] - np.einsum("fmn,fn->fm", g_sm, a_next))[..., None], -g_matrix[:, k] * s_plus[None, None, :]],
+            axis=-1,
+        )
+        sol = _solve_small(w, rhs)
+        a_next, b_next = sol[..., 0], sol[..., 1:]
+        a[:, k], b[:, k] = a_next, b_next
+    # Harmonic 0 is real: y0 + 2 G0 Re(S- y1) = g0 with y1 = a1 + B1 y0.
+    g0 = g_matrix[:, 0].real
+    if n_harmonics >= 1:
+        w0 = eye + 2 * g0 @ (s_minus[None, :, None] * b[:, 1]).real
+        rhs0 = g_rhs[:, 0].real - 2 * np.einsum("fmn,fn->fm", g0, (s_minus[None, :] * a[:, 1]).real)
+        y0 = _solve_small(w0, rhs0[..., None])[..., 0]
+    else:
+        y0 = g_rhs[:, 0].real
+    y = np.zeros((n_f, n_harmonics + 1, n_mesh), dtype=complex)
+    y[:, 0] = y0
+    for k in range(1, n_harmonics + 1):
+        y[:, k] = a[:, k] + np.einsum("fmn,fn->fm", b[:, k], y[:, k - 1])
+
+    # Parametric force z_h = S+ y_{h-1} + S- y_{h+1} (y_{-1} = conj(y_1)), then the modes.
+    z = np.zeros_like(y)
+    z[:, 1:] += s_plus * y[:, :-1]
+    z[:, :-1] += s_minus * y[:, 1:]
+    if n_harmonics >= 1:
+        z[:, 0] += s_plus * np.conj(y[:, 1])
+    modal = (forcing - z @ u) * inv_d
+    return _Harmonics(modal=modal, deflection=y)
+
+
+def _rms_from_harmonics(coefficients: np.ndarray, axis: int) -> np.ndarray:
+    """RMS with the mean removed: sqrt(2 Σ_{h≥1} |c_h|²) along ``axis`` (harmonic index)."""
+    dynamic = np.take(coefficients, np.arange(1, coefficients.shape[axis]), axis=axis)
+    result: np.ndarray = np.sqrt(2.0 * np.sum(np.abs(dynamic) ** 2, axis=axis))
+    return result
+
+
+def _eval_series(coefficients: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Evaluate c_0 + 2 Re Σ c_h e^{i h φ} at phases φ (last axis of ``phase``).
+
+    ``coefficients`` has shape (..., H+1, k); the result (..., n_phase, k).
+    """
+    h = np.arange(coefficients.shape[-2])
+    basis = np.exp(1j * np.multiply.outer(phase, h))  # (n_phase, H+1)
+    weights = np.where(h == 0, 1.0, 2.0)
+    return np.real(np.einsum("ph,...hk->...pk", basis * weights, coefficients))
+
+
+class ForcedResponse:
+    """Periodic steady state over a sweep of mesh frequencies.
+
+    Built by :func:`forced_response`.  All arrays are SI.
+
+    Attributes
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Mesh frequencies.
+    dof_names, mesh_names : tuple of str
+    harmonics : ndarray of int, shape (n_f,)
+        Harmonic count used at each frequency.
+    displacement_harmonics : ndarray, shape (n_f, H+1, n_dof), complex
+        Two-sided coefficients c_0..c_H of each DOF.
+    mesh_deflection_harmonics : ndarray, shape (n_f, H+1, n_mesh), complex
+        Coefficients of δ = Vᵀ X − e.
+    rms_m : ndarray, shape (n_f, n_dof)
+        RMS of every DOF with the mean removed.
+    natural_frequencies_hz : ndarray
+        Of the mean-stiffness system (for plot markers).
+    static : StaticResponse
+    """
+
+    def __init__(
+        self,
+        system: GearSystem,
+        problem: _Problem,
+        frequency_hz: np.ndarray,
+        harmonics: np.ndarray,
+        modal: np.ndarray,
+        deflection: np.ndarray,
+    ) -> None:
+        self.system = system
+        self._problem = problem
+        self.frequency_hz = frequency_hz
+        self.dof_names = system.dof_names
+        self.mesh_names = system.mesh_names
+        self.harmonics = harmonics
+        self.displacement_harmonics = modal @ problem.shapes.T
+        # The mean of δ also holds the static part; e(t) only has harmonic 1.
+        te = np.zeros(deflection.shape[1:], dtype=complex)
+        if te.shape[0] > 1:
+            te[1] = problem.te_plus
+        self.mesh_deflection_harmonics = deflection - te
+        self.rms_m = _rms_from_harmonics(self.displacement_harmonics, axis=1)
+        omega2 = np.concatenate([np.zeros(system.assembly.rigid_modes.shape[1]), problem.omega2])
+        self.natural_frequencies_hz = np.sqrt(omega2) / (2 * math.pi)
+        self.static = static_response(system)
+
+    def __repr__(self) -> str:
+        f = self.frequency_hz
+        return f"ForcedResponse({f.size} frequencies, {f.min():g}-{f.max():g} Hz, system={self.system.name!r})"
+
+    # ---------------------------------------------------------------- per DOF
+    def rms(self, name: str) -> np.ndarray:
+        """RMS of one DOF (m, mean removed) at every frequency."""
+        return np.asarray(self.rms_m[:, self.system.dof_index(name)])
+
+    def _mesh(self, name: str) -> int:
+        try:
+            return self.mesh_names.index(name)
+        except ValueError:
+            raise ModelError(f"unknown mesh {name!r}; meshes are {', '.join(self.mesh_names)}", field="mesh", value=name) from None
+
+    # ---------------------------------------------------------------- per mesh
+    @cached_property
+    def dte_rms_m(self) -> np.ndarray:
+        """RMS of the dynamic transmission error δ per mesh, shape (n_f, n_mesh)."""
+        return _rms_from_harmonics(self.mesh_deflection_harmonics, axis=1)
+
+    @cached_property
+    def mesh_force_harmonics(self) -> np.ndarray:
+        """Coefficients of the mesh force k(t)·δ(t), harmonics 0..H+1, (n_f, H+2, n_mesh)."""
+        delta = self.mesh_deflection_harmonics
+        n_f, n_h, n_mesh = delta.shape
+        padded = np.zeros((n_f, n_h + 2, n_mesh), dtype=complex)  # δ_0..δ_{H+1}, plus one zero
+        padded[:, :n_h] = delta
+        force = self._problem.mean_stiffness * padded[:, : n_h + 1]
+        s_plus = self._problem.stiffness_plus
+        force[:, 1:] += s_plus * padded[:, :n_h]
+        force[:, :n_h] += np.conj(s_plus) * padded[:, 1 : n_h + 1]
+        force[:, 0] += s_plus * np.conj(padded[:, 1])
+        return force
+
+    @cached_property
+    def mesh_force_rms_n(self) -> np.ndarray:
+        """RMS of the dynamic mesh force (mean removed) per mesh, shape (n_f, n_mesh)."""
+        return _rms_from_harmonics(self.mesh_force_harmonics, axis=1)
+
+    @cached_property
+    def max_mesh_force_n(self) -> np.ndarray:
+        """Largest mesh force over a period, shape (n_f, n_mesh)."""
+        return _series_maximum(self.mesh_force_harmonics)
+
+    @cached_property
+    def dynamic_factor(self) -> np.ndarray:
+        """Max mesh force over the static mesh force, shape (n_f, n_mesh); NaN without load."""
+        static = self.static.mesh_force_n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            factor = self.max_mesh_force_n / static
+        return np.where(np.abs(static) > 0, factor, np.nan)
+
+    def dynamic_factor_of(self, mesh: str) -> np.ndarray:
+        """Dynamic factor of one mesh (by name, e.g. ``"1-2"``)."""
+        return np.asarray(self.dynamic_factor[:, self._mesh(mesh)])
+
+    # ---------------------------------------------------------------- time domain
+    def time_history(
+        self,
+        f_hz: float,
+        t_s: Sequence[float] | np.ndarray | None = None,
+        periods: int = 1,
+        samples_per_period: int = 64,
+    ) -> TimeHistory:
+        """The steady state at mesh frequency ``f_hz`` sampled at times ``t_s``.
+
+        If ``f_hz`` is not one of the sweep's frequencies, it is solved anew.
+        Without ``t_s``, ``periods`` whole periods are sampled uniformly.
+        """
+        f_hz = float(as_frequencies(f_hz, "f_hz")[0])
+        match = np.flatnonzero(np.abs(self.frequency_hz - f_hz) <= 1e-12 * f_hz)
+        if match.size == 0:
+            single = forced_response(self.system, [f_hz], harmonics=None)
+            return single.time_history(f_hz, t_s, periods, samples_per_period)
+        i = int(match[0])
+        if t_s is None:
+            n = int(periods) * int(samples_per_period)
+            t = np.arange(n) / (samples_per_period * f_hz)
+        else:
+            t = np.asarray(t_s, dtype=float)
+        phase = 2 * math.pi * f_hz * t
+        n_h = int(self.harmonics[i]) + 1
+        x = _eval_series(self.displacement_harmonics[i, :n_h], phase)
+        delta = _eval_series(self.mesh_deflection_harmonics[i, :n_h], phase)
+        force = _eval_series(self.mesh_force_harmonics[i, : n_h + 1], phase)
+        return TimeHistory(
+            t_s=t,
+            dof_names=self.dof_names,
+            mesh_names=self.mesh_names,
+            displacement_m=x,
+            mesh_deflection_m=delta,
+            mesh_force_n=force,
+            f_mesh_hz=f_hz,
+            method="harmonic-balance",
+        )
+
+    # ---------------------------------------------------------------- export
+    def to_dict(self, outputs: Sequence[str] | None = None) -> dict[str, Any]:
+        """JSON form: ``frequency_hz``, ``rms_m`` per DOF, per-mesh factors."""
+        indices = dof_indices(self.system, outputs)
+
+        def per_mesh(values: np.ndarray) -> dict[str, list[float | None]]:
+            return {
+                m: [None if not math.isfinite(v) else v for v in values[:, i].tolist()]
+                for i, m in enumerate(self.mesh_names)
+            }
+
+        return {
+            "frequency_hz": self.frequency_hz.tolist(),
+            "rms_m": {self.dof_names[i]: self.rms_m[:, i].tolist() for i in indices},
+            "dynamic_factor": per_mesh(self.dynamic_factor),
+            "dte_rms_m": per_mesh(self.dte_rms_m),
+            "mesh_force_rms_n": per_mesh(self.mesh_force_rms_n),
+            "static_mesh_force_n": dict(zip(self.mesh_names, self.static.mesh_force_n.tolist(), strict=True)),
+            "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
+            "harmonics": self.harmonics.tolist(),
+        }
+
+
+def _series_maximum(coefficients: np.ndarray) -> np.ndarray:
+    """Maximum over a period of c_0 + 2 Re Σ c_h e^{ihφ}, for (n_f, H+1, k) coefficients.
+
+    Dense sampling brackets the maximum, Newton steps on the trigonometric
+    polynomial then pin it to round-off.
+    """
+    n_h = coefficients.shape[1]
+    n_samples = max(64, 8 * n_h)
+    phase = 2 * math.pi * np.arange(n_samples) / n_samples
+    values = _eval_series(coefficients, phase)  # (n_f, n_s, k)
+    best = np.argmax(values, axis=1)  # (n_f, k)
+    phi = phase[best]
+    h = np.arange(n_h)
+    weights = np.where(h == 0, 1.0, 2.0)
+    c = np.moveaxis(coefficients, 1, -1)  # (n_f, k, H+1)
+    top = np.max(values, axis=1)
+    for _ in range(4):
+        e = np.exp(1j * phi[..., None] * h) * weights
+        first = np.real(np.sum(1j * h * c * e, axis=-1))
+        second = np.real(np.sum(-(h**2) * c * e, axis=-1))
+        step = np.where(second < 0, -first / np.where(second < 0, second, -1.0), 0.0)
+        phi = phi + np.clip(step, -phase[1], phase[1])
+    e = np.exp(1j * phi[..., None] * h) * weights
+    refined = np.real(np.sum(c * e, axis=-1))
+    result: np.ndarray = np.maximum(top, refined)
+    return result
+
+
+# --------------------------------------------------------------------------- driver
+@dataclass
+class _Progress:
+    callback: ProgressCallback | None
+    total: int
+    done: int = field(default=0)
+
+    def advance(self, count: int) -> None:
+        self.done += count
+        if self.callback is not None:
+            self.callback(self.done, self.total)
+
+
+def forced_response(
+    system: GearSystem,
+    frequencies_hz: float | Sequence[float] | np.ndarray,
+    harmonics: int | None = None,
+    tol: float = 1e-8,
+    progress: ProgressCallback | None = None,
+    chunk_size: int = 2048,
+) -> ForcedResponse:
+    """Periodic steady state at each mesh frequency, by harmonic balance.
+
+    Parameters
+    ----------
+    system : GearSystem
+    frequencies_hz : array_like
+        Mesh frequencies (positive).
+    harmonics : int, optional
+        Fixed harmonic count (1..32).  By default the count is raised per
+        frequency until two successive counts agree to ``tol``.
+    tol : float
+        Relative tolerance on every DOF's harmonic content (default 1e-8).
+    progress : callable, optional
+        ``progress(done, total)`` after each chunk of frequencies.
+    chunk_size : int
+        Frequencies solved together (bounds memory).
+
+    Returns
+    -------
+    ForcedResponse
+
+    Raises
+    ------
+    ConvergenceError
+        If 32 harmonics do not reach ``tol`` (e.g. deep inside a parametric
+        instability, where no stable periodic state exists).
+
+    Examples
+    --------
+    >>> import helidyn
+    >>> stage = helidyn.reference_stage()
+    >>> sweep = helidyn.forced_response(stage, [600.0, 2160.0])
+    >>> bool(sweep.rms("y2").max() < 1e-18)          # symmetric load: y2 vanishes
+    True
+    >>> asym = helidyn.forced_response(stage.with_asymmetry(0.1), [600.0, 2160.0])
+    >>> bool(asym.rms("y2").min() > 1e-9)
+    True
+    """
+    omega_hz = as_frequencies(frequencies_hz)
+    if harmonics is not None:
+        if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not 1 <= harmonics <= MAX_HARMONICS:
+            raise ModelError(f"harmonics must be an integer in [1, {MAX_HARMONICS}], got {harmonics!r}", field="harmonics", value=harmonics)
+    if not (isinstance(tol, (int, float)) and 0 < tol < 1):
+        raise ModelError(f"tol must be in (0, 1), got {tol!r}", field="tol", value=tol)
+    problem = _Problem.build(system)
+    n_f = omega_hz.size
+    progress_state = _Progress(progress, n_f)
+    top = harmonics if harmonics is not None else HARMONIC_LADDER[-1]
+    modal = np.zeros((n_f, top + 1, problem.shapes.shape[1]), dtype=complex)
+    deflection = np.zeros((n_f, top + 1, problem.participation.shape[0]), dtype=complex)
+    used = np.zeros(n_f, dtype=int)
+    omega_all = 2 * math.pi * omega_hz
+    for start in range(0, n_f, chunk_size):
+        chunk = np.arange(start, min(start + chunk_size, n_f))
+        if harmonics is not None:
+            sol = _solve(problem, omega_all[chunk], harmonics)
+            modal[chunk] = sol.modal
+            deflection[chunk] = sol.deflection
+            used[chunk] = harmonics
+        else:
+            _adaptive(problem, omega_all, chunk, tol, modal, deflection, used)
+        progress_state.advance(chunk.size)
+    n_top = int(used.max()) + 1
+    result = ForcedResponse(system, problem, omega_hz, used, modal[:, :n_top], deflection[:, :n_top])
+    if not np.all(np.isfinite(result.rms_m)):
+        raise ConvergenceError(
+            "the response is not finite: an undamped mode is excited exactly at resonance; give damping_ratio > 0"
+        )
+    return result
+
+
+def _adaptive(
+    problem: _Problem,
+    omega_all: np.ndarray,
+    chunk: np.ndarray,
+    tol: float,
+    modal: np.ndarray,
+    deflection: np.ndarray,
+    used: np.ndarray,
+) -> None:
+    """Raise the harmonic count per frequency until two successive counts agree."""
+    pending = chunk
+    previous = _solve(problem, omega_all[pending], HARMONIC_LADDER[0])
+    shapes_t = problem.shapes.T
+    for count in HARMONIC_LADDER[1:]:
+        current = _solve(problem, omega_all[pending], count)
+        n_prev = previous.modal.shape[1]
+        x_now = current.modal @ shapes_t  # (n_p, H+1, n)
+        diff = x_now.copy()
+        diff[:, :n_prev] -= previous.modal @ shapes_t
+        change = np.sqrt(np.sum(np.abs(diff[:, 1:]) ** 2, axis=1))  # per DOF
+        size = np.sqrt(np.sum(np.abs(x_now[:, 1:]) ** 2, axis=1))
+        floor = 1e-6 * size.max(axis=1, keepdims=True)
+        # Relative per DOF, with a floor for DOFs that vanish by symmetry.
+        # The mean (harmonic 0) is compared too, relative to its own size.
+        mean_change = np.abs(diff[:, 0])
+        mean_size = np.abs(x_now[:, 0])
+        ok_dynamic = np.all(change <= tol * np.maximum(size, floor), axis=1)
+        ok_mean = np.all(mean_change <= tol * np.maximum(mean_size, 1e-6 * mean_size.max(axis=1, keepdims=True)) + 1e-300, axis=1)
+        done = ok_dynamic & ok_mean
+        finished = pending[done]
+        modal[finished, : count + 1] = current.modal[done]
+        deflection[finished, : count + 1] = current.deflection[done]
+        used[finished] = count
+        pending = pending[~done]
+        if pending.size == 0:
+            return
+        previous = _Harmonics(modal=current.modal[~done], deflection=current.deflection[~done])
+    worst = omega_all[pending[0]] / (2 * math.pi)
+    raise ConvergenceError(
+        f"harmonic balance did not converge to tol={tol:g} with {HARMONIC_LADDER[-1]} harmonics at "
+        f"{pending.size} frequencies (first: {worst:.6g} Hz); the stage may be parametrically unstable there"
+    )
