@@ -198,13 +198,19 @@ class TimeHistory:
 # --------------------------------------------------------------------------- harmonic balance
 @dataclass(frozen=True)
 class _Problem:
-    """What every harmonic-balance solve of one system needs, precomputed once."""
+    """What every harmonic-balance solve of one system needs, precomputed once.
 
-    omega2: np.ndarray  # (r,) elastic modes
+    Only the mesh-active elastic modes take part in the harmonic balance: a mode
+    that no mesh deforms is neither forced dynamically nor coupled by k(t), so
+    it only contributes its static deflection (``static_passive``).
+    """
+
+    omega2: np.ndarray  # (r,) mesh-active elastic modes
     damping: np.ndarray  # (r,) 2ζω
-    shapes: np.ndarray  # (n, r)
+    shapes_t: np.ndarray  # (r, n) their shapes, transposed
     participation: np.ndarray  # (n_mesh, r): U = V Φ
     static_modal: np.ndarray  # (r,) Φᵀ F0
+    static_passive: np.ndarray  # (n,) static deflection carried by mesh-free modes
     stiffness_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in ka·sin(ωt+φk)
     mean_stiffness: np.ndarray  # (n_mesh,)
     te_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in e(t)
@@ -214,109 +220,137 @@ class _Problem:
     def build(cls, system: GearSystem) -> _Problem:
         assembly = system.assembly
         omega2, shapes = assembly.elastic_modes
+        participation = assembly.mesh_vectors @ shapes
+        energy = (assembly.mean_stiffness[:, None] * participation**2).sum(axis=0) / np.maximum(omega2, 1e-300)
+        active = energy > 1e-14
+        passive = ~active
         s_plus = assembly.stiffness_amplitude * np.exp(1j * assembly.stiffness_phase_rad) / 2j
         e_plus = assembly.te_amplitude * np.exp(1j * assembly.te_phase_rad) / 2j
         km = assembly.mean_stiffness
         # (km + S+ e^{iωt} + S- e^{-iωt}) (E+ e^{iωt} + E- e^{-iωt}), with S- = conj(S+), E- = conj(E+).
         excitation = np.array([2 * (s_plus * np.conj(e_plus)).real + 0j, km * e_plus, s_plus * e_plus])
+        modal_load = shapes.T @ assembly.static_load
         return cls(
-            omega2=omega2,
-            damping=2 * system.damping_ratio * np.sqrt(omega2),
-            shapes=shapes,
-            participation=assembly.mesh_vectors @ shapes,
-            static_modal=shapes.T @ assembly.static_load,
+            omega2=omega2[active],
+            damping=2 * system.damping_ratio * np.sqrt(omega2[active]),
+            shapes_t=np.ascontiguousarray(shapes[:, active].T),
+            participation=participation[:, active],
+            static_modal=modal_load[active],
+            static_passive=shapes[:, passive] @ (modal_load[passive] / omega2[passive]),
             stiffness_plus=s_plus,
             mean_stiffness=km,
             te_plus=e_plus,
             excitation=excitation,
         )
 
+    def to_dofs(self, modal: np.ndarray) -> np.ndarray:
+        """DOF coefficients from modal ones: (r, ...) -> (n, ...), one BLAS call."""
+        flat = self.shapes_t.T @ modal.reshape(modal.shape[0], -1)
+        return flat.reshape(self.shapes_t.shape[1], *modal.shape[1:])
+
+
+# The solver keeps the frequency axis last: the per-harmonic work is on tiny
+# n_mesh × n_mesh blocks, and numpy is fast on them only when each block entry
+# is a contiguous vector over frequencies.
+
+
+def _bmm(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Batched product of tiny matrices, (i, j, f) × (j, k, f) -> (i, k, f)."""
+    result: np.ndarray = (left[:, :, None, :] * right[None, :, :, :]).sum(axis=1)
+    return result
+
 
 def _solve_small(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Batched solve of tiny systems (closed form up to 2×2)."""
-    n = matrix.shape[-1]
+    """Batched solve of tiny systems, (n, n, f) and (n, k, f); closed form up to 2×2."""
+    n = matrix.shape[0]
     if n == 1:
         return rhs / matrix
     if n == 2:
-        a, b = matrix[..., 0, 0], matrix[..., 0, 1]
-        c, d = matrix[..., 1, 0], matrix[..., 1, 1]
-        det = a * d - b * c
-        top = (d[..., None] * rhs[..., 0, :] - b[..., None] * rhs[..., 1, :]) / det[..., None]
-        bottom = (a[..., None] * rhs[..., 1, :] - c[..., None] * rhs[..., 0, :]) / det[..., None]
-        return np.stack([top, bottom], axis=-2)
-    result: np.ndarray = np.linalg.solve(matrix, rhs)
-    return result
+        a, b, c, d = matrix[0, 0], matrix[0, 1], matrix[1, 0], matrix[1, 1]
+        inv_det = 1.0 / (a * d - b * c)
+        out = np.empty_like(rhs)
+        np.multiply(d * rhs[0] - b * rhs[1], inv_det, out=out[0])
+        np.multiply(a * rhs[1] - c * rhs[0], inv_det, out=out[1])
+        return out
+    moved = np.linalg.solve(np.moveaxis(matrix, -1, 0), np.moveaxis(rhs, -1, 0))
+    return np.moveaxis(moved, 0, -1)
 
 
 @dataclass(frozen=True, eq=False)
 class _Harmonics:
-    modal: np.ndarray  # (n_f, H+1, r) modal coordinates, harmonics 0..H
-    deflection: np.ndarray  # (n_f, H+1, n_mesh): y = Vᵀ X (without e)
+    modal: np.ndarray  # (r, H+1, n_f) mesh-active modal coordinates, harmonics 0..H
+    deflection: np.ndarray  # (n_mesh, H+1, n_f): y = Vᵀ X (without e)
 
 
 def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics:
     """Harmonic balance at circular mesh frequencies ``omega`` with harmonics 0..H."""
     n_f = omega.size
-    n_mesh, _ = problem.participation.shape
     u = problem.participation
-    h = np.arange(n_harmonics + 1)
-    h_omega = omega[:, None] * h[None, :]  # (n_f, H+1)
+    n_mesh, r = u.shape
+    n_h = n_harmonics + 1
+    h_omega = np.arange(n_h)[:, None] * omega[None, :]  # (H+1, n_f)
     # Modal dynamic stiffness, diagonal: ω_r² − (hω)² + i·2ζω_r·hω.
-    d = problem.omega2[None, None, :] - h_omega[..., None] ** 2 + 1j * problem.damping[None, None, :] * h_omega[..., None]
-    inv_d = 1.0 / d  # (n_f, H+1, r)
-    # Mesh receptance G_h = U diag(1/d_h) Uᵀ and the modal forcing f_h.
-    g_matrix = np.einsum("mr,fhr,nr->fhmn", u, inv_d, u, optimize=True)
-    forcing = np.zeros((n_f, n_harmonics + 1, u.shape[1]), dtype=complex)
-    forcing[:, 0, :] = problem.static_modal
-    for order in range(min(3, n_harmonics + 1)):
-        forcing[:, order, :] += problem.excitation[order] @ u
-    g_rhs = np.einsum("mr,fhr->fhm", u, inv_d * forcing, optimize=True)
+    d = np.empty((r, n_h, n_f), dtype=complex)
+    d.real = problem.omega2[:, None, None] - h_omega**2
+    d.imag = problem.damping[:, None, None] * h_omega
+    inv_d = 1.0 / d
+    # Mesh receptance G_h = U diag(1/d_h) Uᵀ and the modal forcing f_h (harmonics 0..2 only).
+    pair_products = (u[:, None, :] * u[None, :, :]).reshape(n_mesh * n_mesh, r)
+    g_matrix = (pair_products @ inv_d.reshape(r, -1)).reshape(n_mesh, n_mesh, n_h, n_f)
+    n_forced = min(3, n_h)
+    forcing = np.zeros((r, n_h), dtype=complex)
+    forcing[:, :n_forced] = (problem.excitation[:n_forced] @ u).T
+    forcing[:, 0] += problem.static_modal
+    g_rhs = np.zeros((n_mesh, n_h, n_f), dtype=complex)
+    g_rhs[:, :n_forced] = (u @ (inv_d[:, :n_forced] * forcing[:, :n_forced, None]).reshape(r, -1)).reshape(
+        n_mesh, n_forced, n_f
+    )
 
-    s_plus = problem.stiffness_plus  # couples y_{h-1} into harmonic h
+    s_plus = problem.stiffness_plus[None, :, None]  # couples y_{h-1} into harmonic h
     s_minus = np.conj(s_plus)  # couples y_{h+1} into harmonic h
-    eye = np.eye(n_mesh)
+    eye = np.eye(n_mesh)[:, :, None]
     # Backward sweep: y_h = a_h + B_h y_{h-1} for h = H..1.
-    a = np.zeros((n_f, n_harmonics + 1, n_mesh), dtype=complex)
-    b = np.zeros((n_f, n_harmonics + 1, n_mesh, n_mesh), dtype=complex)
-    a_next = np.zeros((n_f, n_mesh), dtype=complex)
-    b_next = np.zeros((n_f, n_mesh, n_mesh), dtype=complex)
+    a = np.zeros((n_mesh, n_h, n_f), dtype=complex)
+    b = np.zeros((n_mesh, n_mesh, n_h, n_f), dtype=complex)
+    a_next = np.zeros((n_mesh, 1, n_f), dtype=complex)
+    b_next = np.zeros((n_mesh, n_mesh, n_f), dtype=complex)
+    rhs = np.empty((n_mesh, n_mesh + 1, n_f), dtype=complex)
     for k in range(n_harmonics, 0, -1):
-        g_sm = g_matrix[:, k] * s_minus[None, None, :]
-        w = eye + g_sm @ b_next
-        rhs = np.concatenate(
-            [(g_rhs[:, k] - np.einsum("fmn,fn->fm", g_sm, a_next))[..., None], -g_matrix[:, k] * s_plus[None, None, :]],
-            axis=-1,
-        )
-        sol = _solve_small(w, rhs)
-        a_next, b_next = sol[..., 0], sol[..., 1:]
-        a[:, k], b[:, k] = a_next, b_next
+        g_k = g_matrix[:, :, k]
+        g_sm = g_k * s_minus
+        rhs[:, :1] = g_rhs[:, k, None] - _bmm(g_sm, a_next)
+        rhs[:, 1:] = g_k * (-s_plus)
+        sol = _solve_small(eye + _bmm(g_sm, b_next), rhs)
+        a_next, b_next = sol[:, :1], sol[:, 1:]
+        a[:, k], b[:, :, k] = a_next[:, 0], b_next
     # Harmonic 0 is real: y0 + 2 G0 Re(S- y1) = g0 with y1 = a1 + B1 y0.
-    g0 = g_matrix[:, 0].real
+    g0 = g_matrix[:, :, 0].real
     if n_harmonics >= 1:
-        w0 = eye + 2 * g0 @ (s_minus[None, :, None] * b[:, 1]).real
-        rhs0 = g_rhs[:, 0].real - 2 * np.einsum("fmn,fn->fm", g0, (s_minus[None, :] * a[:, 1]).real)
-        y0 = _solve_small(w0, rhs0[..., None])[..., 0]
+        w0 = eye + 2 * _bmm(g0, (s_minus * b[:, :, 1]).real)
+        rhs0 = g_rhs[:, 0].real - 2 * _bmm(g0, (s_minus[:, 0] * a[:, 1]).real[:, None])[:, 0]
+        y0 = _solve_small(w0, rhs0[:, None])[:, 0]
     else:
         y0 = g_rhs[:, 0].real
-    y = np.zeros((n_f, n_harmonics + 1, n_mesh), dtype=complex)
+    y = np.zeros((n_mesh, n_h, n_f), dtype=complex)
     y[:, 0] = y0
-    for k in range(1, n_harmonics + 1):
-        y[:, k] = a[:, k] + np.einsum("fmn,fn->fm", b[:, k], y[:, k - 1])
+    for k in range(1, n_h):
+        y[:, k] = a[:, k] + _bmm(b[:, :, k], y[:, k - 1, None])[:, 0]
 
     # Parametric force z_h = S+ y_{h-1} + S- y_{h+1} (y_{-1} = conj(y_1)), then the modes.
+    sp, sm = s_plus[0], s_minus[0]  # (n_mesh, 1)
     z = np.zeros_like(y)
-    z[:, 1:] += s_plus * y[:, :-1]
-    z[:, :-1] += s_minus * y[:, 1:]
+    z[:, 1:] += sp[:, :, None] * y[:, :-1]
+    z[:, :-1] += sm[:, :, None] * y[:, 1:]
     if n_harmonics >= 1:
-        z[:, 0] += s_plus * np.conj(y[:, 1])
-    modal = (forcing - z @ u) * inv_d
+        z[:, 0] += sp * np.conj(y[:, 1])
+    modal = (forcing[:, :, None] - (u.T @ z.reshape(n_mesh, -1)).reshape(r, n_h, n_f)) * inv_d
     return _Harmonics(modal=modal, deflection=y)
 
 
 def _rms_from_harmonics(coefficients: np.ndarray, axis: int) -> np.ndarray:
     """RMS with the mean removed: sqrt(2 Σ_{h≥1} |c_h|²) along ``axis`` (harmonic index)."""
-    dynamic = np.take(coefficients, np.arange(1, coefficients.shape[axis]), axis=axis)
-    result: np.ndarray = np.sqrt(2.0 * np.sum(np.abs(dynamic) ** 2, axis=axis))
+    dynamic = np.moveaxis(coefficients, axis, 0)[1:]
+    result: np.ndarray = np.sqrt(2.0 * (dynamic.real**2 + dynamic.imag**2).sum(axis=0))
     return result
 
 
@@ -344,7 +378,7 @@ class ForcedResponse:
     harmonics : ndarray of int, shape (n_f,)
         Harmonic count used at each frequency.
     displacement_harmonics : ndarray, shape (n_f, H+1, n_dof), complex
-        Two-sided coefficients c_0..c_H of each DOF.
+        Two-sided coefficients c_0..c_H of each DOF (zero beyond a frequency's count).
     mesh_deflection_harmonics : ndarray, shape (n_f, H+1, n_mesh), complex
         Coefficients of δ = Vᵀ X − e.
     rms_m : ndarray, shape (n_f, n_dof)
@@ -354,31 +388,54 @@ class ForcedResponse:
     static : StaticResponse
     """
 
-    def __init__(
-        self,
-        system: GearSystem,
-        problem: _Problem,
-        frequency_hz: np.ndarray,
-        harmonics: np.ndarray,
-        modal: np.ndarray,
-        deflection: np.ndarray,
-    ) -> None:
+    def __init__(self, system: GearSystem, problem: _Problem, frequency_hz: np.ndarray, pieces: list[_Piece]) -> None:
         self.system = system
         self._problem = problem
+        self._pieces = pieces
         self.frequency_hz = frequency_hz
         self.dof_names = system.dof_names
         self.mesh_names = system.mesh_names
-        self.harmonics = harmonics
-        self.displacement_harmonics = modal @ problem.shapes.T
-        # The mean of δ also holds the static part; e(t) only has harmonic 1.
-        te = np.zeros(deflection.shape[1:], dtype=complex)
-        if te.shape[0] > 1:
-            te[1] = problem.te_plus
-        self.mesh_deflection_harmonics = deflection - te
-        self.rms_m = _rms_from_harmonics(self.displacement_harmonics, axis=1)
-        omega2 = np.concatenate([np.zeros(system.assembly.rigid_modes.shape[1]), problem.omega2])
-        self.natural_frequencies_hz = np.sqrt(omega2) / (2 * math.pi)
-        self.static = static_response(system)
+        n_f = frequency_hz.size
+        self.harmonics = np.zeros(n_f, dtype=int)
+        power = np.zeros((n_f, system.n_dof))
+        for piece in pieces:
+            self.harmonics[piece.index] = piece.count
+            power[piece.index] = piece.power.T
+        self.rms_m = np.sqrt(2.0 * power)
+
+    @cached_property
+    def natural_frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies of the mean-stiffness system (Hz)."""
+        assembly = self.system.assembly
+        omega2 = np.concatenate([np.zeros(assembly.rigid_modes.shape[1]), assembly.elastic_modes[0]])
+        return np.sqrt(omega2) / (2 * math.pi)
+
+    @cached_property
+    def static(self) -> StaticResponse:
+        """The static response under the mean mesh stiffness."""
+        return static_response(self.system)
+
+    def _gather(self, attribute: str, width: int) -> np.ndarray:
+        n_top = int(self.harmonics.max()) + 1
+        out = np.zeros((self.frequency_hz.size, n_top, width), dtype=complex)
+        for piece in self._pieces:
+            out[piece.index, : piece.count + 1] = getattr(piece, attribute).transpose(2, 1, 0)
+        return out
+
+    @cached_property
+    def displacement_harmonics(self) -> np.ndarray:
+        """Coefficients c_0..c_H of every DOF, shape (n_f, H+1, n_dof), complex."""
+        out = self._gather("displacement", self.system.n_dof)
+        out[:, 0] += self._problem.static_passive
+        return out
+
+    @cached_property
+    def mesh_deflection_harmonics(self) -> np.ndarray:
+        """Coefficients of δ = Vᵀ X − e, shape (n_f, H+1, n_mesh), complex."""
+        out = self._gather("deflection", len(self.mesh_names))
+        if out.shape[1] > 1:
+            out[:, 1] -= self._problem.te_plus  # e(t) only has harmonic 1
+        return out
 
     def __repr__(self) -> str:
         f = self.frequency_hz
@@ -596,23 +653,20 @@ def forced_response(
     problem = _Problem.build(system)
     n_f = omega_hz.size
     progress_state = _Progress(progress, n_f)
-    top = harmonics if harmonics is not None else HARMONIC_LADDER[-1]
-    modal = np.zeros((n_f, top + 1, problem.shapes.shape[1]), dtype=complex)
-    deflection = np.zeros((n_f, top + 1, problem.participation.shape[0]), dtype=complex)
-    used = np.zeros(n_f, dtype=int)
     omega_all = 2 * math.pi * omega_hz
+    pieces: list[_Piece] = []
     for start in range(0, n_f, chunk_size):
         chunk = np.arange(start, min(start + chunk_size, n_f))
         if harmonics is not None:
             sol = _solve(problem, omega_all[chunk], harmonics)
-            modal[chunk] = sol.modal
-            deflection[chunk] = sol.deflection
-            used[chunk] = harmonics
+            x = problem.to_dofs(sol.modal)
+            dynamic = x[:, 1:]
+            power = (dynamic.real**2 + dynamic.imag**2).sum(axis=1)
+            pieces.append(_Piece(chunk, harmonics, x, sol.deflection, power))
         else:
-            _adaptive(problem, omega_all, chunk, tol, modal, deflection, used)
+            pieces.extend(_adaptive(problem, omega_all, chunk, tol))
         progress_state.advance(chunk.size)
-    n_top = int(used.max()) + 1
-    result = ForcedResponse(system, problem, omega_hz, used, modal[:, :n_top], deflection[:, :n_top])
+    result = ForcedResponse(system, problem, omega_hz, pieces)
     if not np.all(np.isfinite(result.rms_m)):
         raise ConvergenceError(
             "the response is not finite: an undamped mode is excited exactly at resonance; give damping_ratio > 0"
@@ -620,43 +674,56 @@ def forced_response(
     return result
 
 
-def _adaptive(
-    problem: _Problem,
-    omega_all: np.ndarray,
-    chunk: np.ndarray,
-    tol: float,
-    modal: np.ndarray,
-    deflection: np.ndarray,
-    used: np.ndarray,
-) -> None:
-    """Raise the harmonic count per frequency until two successive counts agree."""
+@dataclass(frozen=True, eq=False)
+class _Piece:
+    """Converged frequencies of one solve: indices, harmonic count, (quantity, harmonic, freq) arrays."""
+
+    index: np.ndarray
+    count: int
+    displacement: np.ndarray
+    deflection: np.ndarray
+    power: np.ndarray  # (n, n_freq): Σ_{h≥1} |X_h|², so that RMS = sqrt(2·power)
+
+
+def _pair_sum(interleaved: np.ndarray) -> np.ndarray:
+    """Add real and imaginary parts' contributions: (n, 2k) -> (n, k)."""
+    result: np.ndarray = interleaved[:, 0::2] + interleaved[:, 1::2]
+    return result
+
+
+def _adaptive(problem: _Problem, omega_all: np.ndarray, chunk: np.ndarray, tol: float) -> list[_Piece]:
+    """Raise the harmonic count per frequency until two successive counts agree.
+
+    The check is per DOF, on the dynamic harmonics (relative to that DOF's own
+    size, with a floor of 1e-6 of the largest DOF for DOFs that vanish by
+    symmetry) and on the mean.  Arrays are (quantity, harmonic, frequency).
+    """
+    pieces = []
     pending = chunk
-    previous = _solve(problem, omega_all[pending], HARMONIC_LADDER[0])
-    shapes_t = problem.shapes.T
+    previous = problem.to_dofs(_solve(problem, omega_all[pending], HARMONIC_LADDER[0]).modal)
     for count in HARMONIC_LADDER[1:]:
         current = _solve(problem, omega_all[pending], count)
-        n_prev = previous.modal.shape[1]
-        x_now = current.modal @ shapes_t  # (n_p, H+1, n)
-        diff = x_now.copy()
-        diff[:, :n_prev] -= previous.modal @ shapes_t
-        change = np.sqrt(np.sum(np.abs(diff[:, 1:]) ** 2, axis=1))  # per DOF
-        size = np.sqrt(np.sum(np.abs(x_now[:, 1:]) ** 2, axis=1))
-        floor = 1e-6 * size.max(axis=1, keepdims=True)
-        # Relative per DOF, with a floor for DOFs that vanish by symmetry.
-        # The mean (harmonic 0) is compared too, relative to its own size.
-        mean_change = np.abs(diff[:, 0])
+        x_now = problem.to_dofs(current.modal)  # (n, H+1, n_p)
+        n_prev = previous.shape[1]
+        # Squared norms over harmonics per DOF, on float views (real and imaginary interleaved).
+        diff = (x_now[:, 1:n_prev] - previous[:, 1:]).view(float)
+        change = _pair_sum(np.einsum("nhf,nhf->nf", diff, diff))
+        size = _pair_sum(np.einsum("nhf,nhf->nf", x_now[:, 1:].view(float), x_now[:, 1:].view(float)))
+        tail = x_now[:, n_prev:].view(float)  # harmonics the previous count did not have
+        change += _pair_sum(np.einsum("nhf,nhf->nf", tail, tail))
+        floor = 1e-12 * size.max(axis=0)  # (1e-6)² on squared sizes
+        mean_change = np.abs(x_now[:, 0] - previous[:, 0])
         mean_size = np.abs(x_now[:, 0])
-        ok_dynamic = np.all(change <= tol * np.maximum(size, floor), axis=1)
-        ok_mean = np.all(mean_change <= tol * np.maximum(mean_size, 1e-6 * mean_size.max(axis=1, keepdims=True)) + 1e-300, axis=1)
+        ok_dynamic = np.all(change <= tol**2 * np.maximum(size, floor), axis=0)
+        ok_mean = np.all(mean_change <= tol * np.maximum(mean_size, 1e-6 * mean_size.max(axis=0)), axis=0)
         done = ok_dynamic & ok_mean
-        finished = pending[done]
-        modal[finished, : count + 1] = current.modal[done]
-        deflection[finished, : count + 1] = current.deflection[done]
-        used[finished] = count
+        if done.all():
+            pieces.append(_Piece(pending, count, x_now, current.deflection, size))
+            return pieces
+        if done.any():
+            pieces.append(_Piece(pending[done], count, x_now[:, :, done], current.deflection[:, :, done], size[:, done]))
         pending = pending[~done]
-        if pending.size == 0:
-            return
-        previous = _Harmonics(modal=current.modal[~done], deflection=current.deflection[~done])
+        previous = x_now[:, :, ~done]
     worst = omega_all[pending[0]] / (2 * math.pi)
     raise ConvergenceError(
         f"harmonic balance did not converge to tol={tol:g} with {HARMONIC_LADDER[-1]} harmonics at "
