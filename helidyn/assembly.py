@@ -25,7 +25,6 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
 
 from .errors import ModelError
 from .system import COORDINATES
@@ -158,7 +157,7 @@ class Assembly:
         """
         basis = self.elastic_basis
         reduced = basis.T @ self.stiffness_matrix @ basis
-        omega2, vectors = scipy.linalg.eigh(reduced, check_finite=False, driver="evr")
+        omega2, vectors = np.linalg.eigh(reduced)
         omega2 = np.clip(omega2, 0.0, None)
         shapes = basis @ vectors
         omega2.setflags(write=False)
@@ -276,12 +275,11 @@ def _symmetry(system: GearSystem, mass_diag: _FloatArray, stiffness: _FloatArray
     coordinate_sign = np.array([-1.0, -1.0, 1.0, -1.0, -1.0, 1.0])
     perm = np.array([6 * gear_map[g] + c for g in range(len(names)) for c in range(len(COORDINATES))])
     sign = np.tile(coordinate_sign, len(names))
-    p = np.zeros((len(perm), len(perm)))
-    p[np.arange(len(perm)), perm] = sign
-    scale_k = np.abs(stiffness).max()
-    if not np.allclose(p @ stiffness @ p.T, stiffness, rtol=0.0, atol=1e-12 * scale_k):
+    # (P K Pᵀ)[i, j] = sign[i] sign[j] K[perm[i], perm[j]]
+    mapped = np.outer(sign, sign) * stiffness[np.ix_(perm, perm)]
+    if np.abs(mapped - stiffness).max() > 1e-12 * np.abs(stiffness).max():
         return None
-    if not np.allclose(mass_diag[perm], mass_diag, rtol=1e-12, atol=0.0):
+    if np.abs(mass_diag[perm] - mass_diag).max() > 1e-12 * mass_diag.max():
         return None
     return perm, sign
 
@@ -300,12 +298,16 @@ def _unsupported_message(system: GearSystem, vector: _FloatArray) -> ModelError:
     )
 
 
-def _check_elastic_definite(system: GearSystem, mass_diag: _FloatArray, stiffness: _FloatArray, basis: _FloatArray) -> None:
-    reduced = basis.T @ stiffness @ basis
-    values, vectors = np.linalg.eigh(reduced)
-    top = max(float(values[-1]), 1e-300)
-    if values[0] <= 1e-11 * top:
-        raise _unsupported_message(system, basis @ vectors[:, 0])
+def _check_elastic_definite(system: GearSystem, assembly: Assembly) -> None:
+    """Cholesky of the slightly shifted elastic stiffness; on failure, name the free DOF."""
+    basis = assembly.elastic_basis
+    reduced = basis.T @ assembly.stiffness_matrix @ basis
+    shift = 1e-11 * float(np.abs(np.diag(reduced)).max(initial=0.0))
+    try:
+        np.linalg.cholesky(reduced - shift * np.eye(reduced.shape[0]))
+    except np.linalg.LinAlgError:
+        omega2, shapes = assembly.elastic_modes
+        raise _unsupported_message(system, shapes[:, 0]) from None
 
 
 def assemble(system: GearSystem) -> Assembly:
@@ -317,9 +319,8 @@ def assemble(system: GearSystem) -> Assembly:
     stiffness = np.diag(support_diag) + (vectors.T * mean) @ vectors
     rigid = _rigid_modes(system, mass_diag)
     basis = _elastic_basis(mass_diag, rigid)
-    _check_elastic_definite(system, mass_diag, stiffness, basis)
     symmetry = _symmetry(system, mass_diag, stiffness)
-    return Assembly(
+    assembly = Assembly(
         dof_names=system.dof_names,
         mass_diag=mass_diag,
         support_diag=support_diag,
@@ -335,6 +336,8 @@ def assemble(system: GearSystem) -> Assembly:
         symmetry_perm=None if symmetry is None else symmetry[0],
         symmetry_sign=None if symmetry is None else symmetry[1],
     )
+    _check_elastic_definite(system, assembly)
+    return assembly
 
 
 def check_supported(system: GearSystem) -> None:

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.linalg
 
-from .errors import ModelError
+from .errors import ConvergenceError
 
 if TYPE_CHECKING:
     from .system import GearSystem
@@ -86,7 +85,7 @@ class ModalResult:
     def dominant_dofs(self, index: int, count: int = 3) -> list[str]:
         """The DOFs holding most of mode ``index``'s kinetic energy (largest first)."""
         energy = self.kinetic_energy_by_dof[index]
-        order = np.argsort(-energy, kind="stable")[:count]
+        order = np.argsort(-np.round(energy, 9), kind="stable")[:count]
         return [self.dof_names[i] for i in order if energy[i] > 1e-6]
 
     def mode_dict(self, index: int) -> dict[str, Any]:
@@ -132,18 +131,28 @@ class ModalResult:
 def _canonical_basis(group: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
     """A reproducible M-orthonormal basis of the span of ``group``'s columns.
 
-    Pivoted QR picks the DOFs that carry the most of the subspace; the basis is
+    Greedy pivoting picks the DOFs that carry the most of the subspace; the basis is
     then made echelon on those DOFs, which for uncoupled local modes gives one
     DOF (or one symmetric pair) per mode.
     """
     if group.shape[1] == 1:
         return group
     weighted = np.sqrt(mass_diag)[:, None] * group
-    _, _, pivots = scipy.linalg.qr(weighted.T, pivoting=True, mode="economic")
-    pivots = pivots[: group.shape[1]]
+    # Greedy column pivoting (as in pivoted QR of weightedᵀ): the DOF with the largest residual.
+    residual = weighted.T.copy()
+    pivots = []
+    for _ in range(group.shape[1]):
+        pivot = int(np.argmax(np.einsum("kn,kn->n", residual, residual)))
+        pivots.append(pivot)
+        direction = residual[:, pivot] / np.linalg.norm(residual[:, pivot])
+        residual -= np.outer(direction, direction @ residual)
     echelon = weighted @ np.linalg.inv(weighted[pivots, :])
-    q, _ = np.linalg.qr(echelon)
-    return q / np.sqrt(mass_diag)[:, None]
+    # Gram-Schmidt in pivot order keeps the first vector on its own pivot DOF.
+    for j in range(echelon.shape[1]):
+        for i in range(j):
+            echelon[:, j] -= (echelon[:, i] @ echelon[:, j]) * echelon[:, i]
+        echelon[:, j] /= np.linalg.norm(echelon[:, j])
+    return echelon / np.sqrt(mass_diag)[:, None]
 
 
 def _fix_signs(shapes: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
@@ -156,14 +165,11 @@ def _fix_signs(shapes: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
 
 
 def _degenerate_groups(omega: np.ndarray) -> list[np.ndarray]:
-    groups: list[list[int]] = []
+    """Index groups (of two or more) of equal frequencies, within DEGENERACY_RTOL."""
     scale = max(float(omega.max(initial=0.0)), 1.0)
-    for i, w in enumerate(omega):
-        if groups and abs(w - omega[groups[-1][-1]]) <= DEGENERACY_RTOL * max(w, 1e-6 * scale):
-            groups[-1].append(i)
-        else:
-            groups.append([i])
-    return [np.array(g) for g in groups]
+    gaps = np.diff(omega) > DEGENERACY_RTOL * np.maximum(omega[1:], 1e-6 * scale)
+    bounds = [0, *(np.flatnonzero(gaps) + 1).tolist(), omega.size]
+    return [np.arange(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b - a > 1]
 
 
 def modal_analysis(system: GearSystem) -> ModalResult:
@@ -199,6 +205,8 @@ def modal_analysis(system: GearSystem) -> ModalResult:
 
     has_symmetry = assembly.symmetry_perm is not None
     parity = np.zeros(shapes.shape[1])
+    if has_symmetry:
+        parity = np.einsum("ij,ij->j", shapes, mass[:, None] * assembly.apply_symmetry(shapes))
     for group in _degenerate_groups(omega):
         block = shapes[:, group]
         if has_symmetry:
@@ -207,16 +215,14 @@ def modal_analysis(system: GearSystem) -> ModalResult:
             values, rotation = np.linalg.eigh(0.5 * (p_block + p_block.T))
             block = block @ rotation
             parts = [np.flatnonzero(values < 0), np.flatnonzero(values >= 0)]
-            adapted = [_canonical_basis(block[:, part], mass) for part in parts if part.size]
-            block = np.concatenate(adapted, axis=1)
-            p_block = block.T @ (mass[:, None] * assembly.apply_symmetry(block))
-            parity[group] = np.diag(p_block)
+            block = np.concatenate([_canonical_basis(block[:, part], mass) for part in parts if part.size], axis=1)
+            parity[group] = np.einsum("ij,ij->j", block, mass[:, None] * assembly.apply_symmetry(block))
         else:
             block = _canonical_basis(block, mass)
         shapes[:, group] = block
     shapes = _fix_signs(shapes, mass)
     if has_symmetry and np.any(np.abs(np.abs(parity) - 1.0) > 1e-6):
-        raise ModelError("internal: symmetry adaptation failed", field="system", value=None)
+        raise ConvergenceError("symmetry adaptation failed: a mode is neither symmetric nor antisymmetric")
 
     # Energies: for mass-normalised shapes the strain energy is ω² (×½).
     safe_omega2 = np.where(omega > 0, omega**2, 1.0)
