@@ -42,6 +42,15 @@ __all__ = [
 _FloatArray = np.ndarray
 
 
+def _sin_cos_deg(angle_deg: float) -> tuple[float, float]:
+    """sin and cos of an angle in degrees, exact at multiples of 90° (so x drops out exactly)."""
+    quarter, rest = divmod(float(angle_deg), 90.0)
+    if rest == 0.0:
+        return ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))[int(quarter) % 4]
+    angle = math.radians(angle_deg)
+    return math.sin(angle), math.cos(angle)
+
+
 def mesh_vector(psi_deg: float, helix_angle_deg: float, role: str) -> _FloatArray:
     """The 6 entries of one gear in a mesh vector ``V``, in DOF order.
 
@@ -65,10 +74,8 @@ def mesh_vector(psi_deg: float, helix_angle_deg: float, role: str) -> _FloatArra
     >>> np.round(mesh_vector(0.0, 30.0, "driver"), 4)
     array([ 0.    , -0.866 ,  0.5   ,  0.    , -0.5   , -0.866 ])
     """
-    psi = math.radians(psi_deg)
-    beta = math.radians(helix_angle_deg)
-    s, c = math.sin(psi), math.cos(psi)
-    sb, cb = math.sin(beta), math.cos(beta)
+    s, c = _sin_cos_deg(psi_deg)
+    sb, cb = _sin_cos_deg(helix_angle_deg)
     if role == "driver":
         return np.array([s * cb, -c * cb, sb, s * sb, -c * sb, -cb])
     if role == "driven":
@@ -140,8 +147,7 @@ class Assembly:
     def mesh_stiffness_matrix(self, stiffness: _FloatArray | None = None) -> _FloatArray:
         """``Σ k_m V_m V_mᵀ`` for per-mesh stiffnesses (default: the mean km)."""
         k = self.mean_stiffness if stiffness is None else np.asarray(stiffness, dtype=float)
-        v = self.mesh_vectors
-        return (v.T * k) @ v
+        return _sum_of_outer(self.mesh_vectors, k)
 
     @property
     def stiffness_matrix(self) -> _FloatArray:
@@ -170,6 +176,14 @@ class Assembly:
             raise ModelError("this stage has no 180° symmetry", field="system", value=None)
         sign = self.symmetry_sign.reshape((-1,) + (1,) * (np.ndim(x) - 1))
         return sign * np.asarray(x)[self.symmetry_perm]
+
+
+def _sum_of_outer(vectors: _FloatArray, weights: _FloatArray) -> _FloatArray:
+    """``Σ_m w_m v_m v_mᵀ``, exactly symmetric in floating point."""
+    total = np.zeros((vectors.shape[1], vectors.shape[1]))
+    for v, w in zip(vectors, weights, strict=True):
+        total += w * np.outer(v, v)
+    return total
 
 
 def _gear_arrays(system: GearSystem) -> tuple[_FloatArray, _FloatArray]:
@@ -316,7 +330,7 @@ def assemble(system: GearSystem) -> Assembly:
     vectors = _mesh_vectors(system)
     meshes = system.meshes
     mean = np.array([m.mean_stiffness_n_per_m for m in meshes])
-    stiffness = np.diag(support_diag) + (vectors.T * mean) @ vectors
+    stiffness = np.diag(support_diag) + _sum_of_outer(vectors, mean)
     rigid = _rigid_modes(system, mass_diag)
     basis = _elastic_basis(mass_diag, rigid)
     symmetry = _symmetry(system, mass_diag, stiffness)

@@ -104,9 +104,10 @@ def _check_keys(data: Mapping[str, Any], allowed: Iterable[str], required: Itera
     allowed_set = set(allowed)
     unknown = sorted(set(data) - allowed_set)
     if unknown:
+        path = f"{where}.{unknown[0]}" if where else unknown[0]
         raise ModelError(
-            f"{where}: unknown field {unknown[0]!r} (allowed: {', '.join(sorted(allowed_set))})",
-            field=f"{where}.{unknown[0]}" if where else unknown[0],
+            f"{path} is an unknown field (allowed: {', '.join(sorted(allowed_set))})",
+            field=path,
             value=data[unknown[0]],
         )
     for key in required:

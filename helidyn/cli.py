@@ -1,0 +1,317 @@
+"""The ``helidyn`` command line.
+
+Every sub-command reads a system (``--system FILE``, ``-`` for standard input,
+or ``--preset NAME``), optionally applies a torque asymmetry, runs one analysis
+and prints either a readable table (engineering units) or JSON (SI units, the
+same shapes as the REST API).  Bad input gives one line on standard error and
+exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any, TextIO
+
+import numpy as np
+
+from . import __version__
+from .errors import HelidynError, ModelError
+from .modal import modal_analysis
+from .presets import PRESETS, preset
+from .response import ForcedResponse, forced_response, static_response
+from .simulate import simulate
+from .system import GearSystem
+
+__all__ = ["main"]
+
+DEFAULT_OUTPUTS = ("z2", "u2", "y2", "wy2")
+_UM = 1e6  # m -> µm
+
+
+class _ProgressBar:
+    """A one-line progress bar on a terminal's standard error; silent otherwise."""
+
+    def __init__(self, label: str, stream: TextIO | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.label = label
+        self.started = time.monotonic()
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total <= 0:
+            return
+        width = 30
+        filled = int(width * done / total)
+        elapsed = time.monotonic() - self.started
+        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {elapsed:5.1f}s")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+# --------------------------------------------------------------------------- inputs
+def _load_system(args: argparse.Namespace) -> GearSystem:
+    if getattr(args, "system", None) and getattr(args, "preset", None):
+        raise ModelError("give either --system or --preset, not both", field="system", value=args.system)
+    if getattr(args, "system", None):
+        if args.system == "-":
+            system = GearSystem.from_json(sys.stdin.read())
+        else:
+            system = GearSystem.load(args.system)
+    else:
+        system = preset(getattr(args, "preset", None) or "reference")
+    asymmetry = getattr(args, "asymmetry", None)
+    if asymmetry is not None:
+        system = system.with_asymmetry(asymmetry)
+    return system
+
+
+def _float_list(text: str, name: str) -> list[float]:
+    try:
+        values = [float(item) for item in text.split(",") if item.strip()]
+    except ValueError:
+        raise ModelError(f"{name} must be comma-separated numbers, got {text!r}", field=name, value=text) from None
+    if not values:
+        raise ModelError(f"{name} must list at least one number", field=name, value=text)
+    return values
+
+
+def _outputs(text: str | None, system: GearSystem, default: Sequence[str]) -> list[str]:
+    names = [name.strip() for name in text.split(",") if name.strip()] if text else list(default)
+    for name in names:
+        system.dof_index(name)
+    return names
+
+
+def _default_outputs(system: GearSystem) -> tuple[str, ...]:
+    return DEFAULT_OUTPUTS if all(name in system.dof_names for name in DEFAULT_OUTPUTS) else system.dof_names[:6]
+
+
+def _print_json(data: Any, out: TextIO) -> None:
+    json.dump(data, out, indent=None, separators=(",", ":"), allow_nan=False)
+    out.write("\n")
+
+
+# --------------------------------------------------------------------------- commands
+def _cmd_preset(args: argparse.Namespace, out: TextIO) -> None:
+    if args.list:
+        for name, build in PRESETS.items():
+            out.write(f"{name:<14} {(build.__doc__ or '').strip().splitlines()[0]}\n")
+        return
+    out.write(preset(args.name).to_json() + "\n")
+
+
+def _cmd_modes(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    result = modal_analysis(system)
+    if args.json:
+        _print_json(result.to_dict(), out)
+        return
+    out.write(f"{system.name}: {len(system.gears)} gears, {len(system.meshes)} meshes, {system.n_dof} DOF\n")
+    out.write(result.table() + "\n")
+
+
+def _sweep_frequencies(args: argparse.Namespace) -> np.ndarray:
+    if args.frequencies:
+        return np.array(_float_list(args.frequencies, "frequencies"))
+    if not (args.f_min > 0 and args.f_max > args.f_min and math.isfinite(args.f_max)):
+        raise ModelError(
+            f"need 0 < --f-min < --f-max, got {args.f_min!r} and {args.f_max!r}", field="f_min", value=args.f_min
+        )
+    if args.points < 1:
+        raise ModelError(f"--points must be at least 1, got {args.points!r}", field="points", value=args.points)
+    return np.linspace(args.f_min, args.f_max, args.points)
+
+
+def _local_peaks(values: np.ndarray, count: int = 3) -> list[int]:
+    """Indices of the largest local maxima (endpoints included)."""
+    padded = np.concatenate([[-np.inf], values, [-np.inf]])
+    peaks = np.flatnonzero((padded[1:-1] > padded[:-2]) & (padded[1:-1] >= padded[2:]))
+    return sorted(peaks[np.argsort(-values[peaks])][:count].tolist(), key=lambda i: -values[i])
+
+
+def sweep_summary(result: ForcedResponse, outputs: Sequence[str]) -> str:
+    """A readable summary: per output the largest resonance peaks, in µm."""
+    f = result.frequency_hz
+    lines = [
+        f"sweep {f.min():g}-{f.max():g} Hz, {f.size} points, harmonics {result.harmonics.min()}-{result.harmonics.max()}",
+        f"{'output':>7}  {'max RMS (µm)':>12}  at (Hz)   other peaks (Hz: µm)",
+    ]
+    for name in outputs:
+        rms = result.rms(name)
+        peaks = _local_peaks(rms)
+        if rms.max() <= 1e-9 * max(float(result.rms_m.max()), 1e-300):
+            lines.append(f"{name:>7}  {rms.max() * _UM:>12.3g}  (vanishes to round-off)")
+            continue
+        top, rest = peaks[0], peaks[1:]
+        others = ", ".join(f"{f[i]:.0f}: {rms[i] * _UM:.3g}" for i in rest)
+        lines.append(f"{name:>7}  {rms[top] * _UM:>12.4g}  {f[top]:>7.1f}   {others}")
+    for i, mesh in enumerate(result.mesh_names):
+        factor = result.dynamic_factor[:, i]
+        if np.all(np.isnan(factor)):
+            continue
+        j = int(np.nanargmax(factor))
+        lines.append(f"mesh {mesh}: max dynamic factor {factor[j]:.4f} at {f[j]:.1f} Hz")
+    return "\n".join(lines)
+
+
+def _write_sweep_csv(result: ForcedResponse, outputs: Sequence[str], stream: TextIO) -> None:
+    writer = csv.writer(stream)
+    header = ["frequency_hz", *(f"rms_{name}_m" for name in outputs)]
+    header += [f"dynamic_factor_{m}" for m in result.mesh_names]
+    header += [f"dte_rms_{m}_m" for m in result.mesh_names]
+    writer.writerow(header)
+    columns = [result.frequency_hz, *(result.rms(name) for name in outputs)]
+    columns += [result.dynamic_factor[:, i] for i in range(len(result.mesh_names))]
+    columns += [result.dte_rms_m[:, i] for i in range(len(result.mesh_names))]
+    for row in zip(*columns, strict=True):
+        writer.writerow([repr(float(v)) for v in row])
+
+
+def _cmd_sweep(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    outputs = _outputs(args.outputs, system, _default_outputs(system))
+    frequencies = _sweep_frequencies(args)
+    bar = _ProgressBar("sweep") if frequencies.size >= 20000 else None
+    result = forced_response(system, frequencies, harmonics=args.harmonics, progress=bar)
+    if args.csv:
+        if args.csv == "-":
+            _write_sweep_csv(result, outputs, out)
+            return
+        buffer = io.StringIO()
+        _write_sweep_csv(result, outputs, buffer)
+        try:
+            with open(args.csv, "w", encoding="utf-8", newline="") as handle:
+                handle.write(buffer.getvalue())
+        except OSError as error:
+            raise ModelError(f"cannot write {args.csv!r}: {error.strerror}", field="csv", value=args.csv) from None
+        out.write(f"wrote {frequencies.size} rows to {args.csv}\n")
+        return
+    if args.json:
+        _print_json(result.to_dict(outputs), out)
+        return
+    out.write(sweep_summary(result, outputs) + "\n")
+
+
+def _cmd_static(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    result = static_response(system)
+    if args.json:
+        _print_json(result.to_dict(), out)
+        return
+    for name, torque in result.torques_nm.items():
+        out.write(f"gear {name}: torque {torque:.1f} N·m\n")
+    for i, mesh in enumerate(result.mesh_names):
+        out.write(
+            f"mesh {mesh}: deflection {result.mesh_deflection_m[i] * _UM:.3f} µm, "
+            f"force {result.mesh_force_n[i] / 1e3:.3f} kN\n"
+        )
+
+
+def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    outputs = _outputs(args.outputs, system, _default_outputs(system))
+    history = simulate(system, args.f_mesh, periods=args.periods, method=args.method, samples_per_period=args.samples)
+    if args.json:
+        _print_json(history.to_dict(outputs), out)
+        return
+    out.write(f"{args.method} at {args.f_mesh:g} Hz, {history.t_s.size} samples over {history.t_s[-1]:.4g} s\n")
+    for name in outputs:
+        out.write(f"{name:>5}: RMS {history.rms(name) * _UM:.6g} µm\n")
+
+
+def _cmd_demo(args: argparse.Namespace, out: TextIO) -> None:
+    system = preset("reference")
+    out.write(f"helidyn {__version__}: the reference stage (seed document, Table 1)\n\n")
+    out.write(modal_analysis(system).table() + "\n\n")
+    frequencies = np.linspace(10.0, 5000.0, 500)
+    for asymmetry in (0.0, 0.1):
+        out.write(f"torque asymmetry e = {asymmetry:g}\n")
+        result = forced_response(system.with_asymmetry(asymmetry), frequencies)
+        out.write(sweep_summary(result, DEFAULT_OUTPUTS) + "\n\n")
+
+
+# --------------------------------------------------------------------------- parser
+def _add_system_arguments(parser: argparse.ArgumentParser, asymmetry: bool = True) -> None:
+    parser.add_argument("--system", metavar="FILE", help="system JSON file ('-' for standard input)")
+    parser.add_argument("--preset", metavar="NAME", help=f"a preset instead of a file ({', '.join(PRESETS)})")
+    if asymmetry:
+        parser.add_argument(
+            "--asymmetry", type=float, metavar="E", help="torque asymmetry e: second input gets (1-e) x the first's"
+        )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="helidyn", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--version", action="version", version=f"helidyn {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = commands.add_parser("preset", help="print a preset system as JSON")
+    p.add_argument("name", nargs="?", default="reference", help="preset name (default: reference)")
+    p.add_argument("--list", action="store_true", help="list the presets")
+    p.set_defaults(run=_cmd_preset)
+
+    p = commands.add_parser("modes", help="natural frequencies and mode classification")
+    _add_system_arguments(p)
+    p.add_argument("--json", action="store_true", help="JSON output (SI units)")
+    p.set_defaults(run=_cmd_modes)
+
+    p = commands.add_parser("sweep", help="RMS response over a mesh-frequency sweep (harmonic balance)")
+    _add_system_arguments(p)
+    p.add_argument("--f-min", type=float, default=10.0, help="lowest mesh frequency, Hz (default 10)")
+    p.add_argument("--f-max", type=float, default=5000.0, help="highest mesh frequency, Hz (default 5000)")
+    p.add_argument("--points", type=int, default=500, help="number of frequencies (default 500)")
+    p.add_argument("--frequencies", metavar="F1,F2,...", help="explicit mesh frequencies, Hz")
+    p.add_argument("--outputs", metavar="DOFS", help="comma-separated DOF names (default z2,u2,y2,wy2)")
+    p.add_argument("--harmonics", type=int, help="fixed harmonic count (default: automatic to 1e-8)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--json", action="store_true", help="JSON output (SI units)")
+    group.add_argument("--csv", metavar="FILE", help="write a CSV ('-' for standard output)")
+    p.set_defaults(run=_cmd_sweep)
+
+    p = commands.add_parser("static", help="static mesh deflections and forces")
+    _add_system_arguments(p)
+    p.add_argument("--json", action="store_true", help="JSON output (SI units)")
+    p.set_defaults(run=_cmd_static)
+
+    p = commands.add_parser("simulate", help="time integration at one mesh frequency")
+    _add_system_arguments(p)
+    p.add_argument("--f-mesh", type=float, required=True, help="mesh frequency, Hz")
+    p.add_argument("--periods", type=int, help="periods to return (transient: from t = 0)")
+    p.add_argument("--method", choices=("shooting", "transient"), default="shooting")
+    p.add_argument("--samples", type=int, default=64, help="samples per mesh period (default 64)")
+    p.add_argument("--outputs", metavar="DOFS", help="comma-separated DOF names")
+    p.add_argument("--json", action="store_true", help="JSON output (SI units)")
+    p.set_defaults(run=_cmd_simulate)
+
+    p = commands.add_parser("demo", help="mode table and sweep summary of the reference stage")
+    p.set_defaults(run=_cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.run(args, sys.stdout)
+    except HelidynError as error:
+        sys.stderr.write(f"helidyn: error: {error}\n")
+        return 2
+    except BrokenPipeError:
+        return 0
+    except KeyboardInterrupt:
+        sys.stderr.write("helidyn: interrupted\n")
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
