@@ -326,8 +326,10 @@ def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics
     # Harmonic 0 is real: y0 + 2 G0 Re(S- y1) = g0 with y1 = a1 + B1 y0.
     g0 = g_matrix[:, :, 0].real
     if n_harmonics >= 1:
-        w0 = eye + 2 * _bmm(g0, (s_minus * b[:, :, 1]).real)
-        rhs0 = g_rhs[:, 0].real - 2 * _bmm(g0, (s_minus[:, 0] * a[:, 1]).real[:, None])[:, 0]
+        # S- multiplies y1 from the left: it scales the rows of B1 and the entries of a1.
+        sm_rows = np.conj(problem.stiffness_plus)[:, None]
+        w0 = eye + 2 * _bmm(g0, (sm_rows[:, :, None] * b[:, :, 1]).real)
+        rhs0 = g_rhs[:, 0].real - 2 * _bmm(g0, (sm_rows * a[:, 1]).real[:, None])[:, 0]
         y0 = _solve_small(w0, rhs0[:, None])[:, 0]
     else:
         y0 = g_rhs[:, 0].real

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -51,9 +53,12 @@ def test_against_dense_hill(f_hz: float) -> None:
     stage = helidyn.reference_stage().with_asymmetry(0.2).with_meshes(
         stiffness_amplitude_n_per_m=4e7, stiffness_phase_deg=35.0, te_phase_deg=-60.0
     )
-    fast = helidyn.forced_response(stage, [f_hz], harmonics=10)
-    dense = dense_hill(stage, f_hz, 10)
-    np.testing.assert_allclose(fast.displacement_harmonics[0], dense[10:], atol=1e-10 * np.abs(dense).max())
+    # Meshes that differ from each other (amplitude and phases), as a real stage's do.
+    second = dataclasses.replace(stage.meshes[1], stiffness_amplitude_n_per_m=1e7, stiffness_phase_deg=80.0, te_phase_deg=10.0)
+    for variant in (stage, stage.replace(meshes=(stage.meshes[0], second))):
+        fast = helidyn.forced_response(variant, [f_hz], harmonics=10)
+        dense = dense_hill(variant, f_hz, 10)
+        np.testing.assert_allclose(fast.displacement_harmonics[0], dense[10:], atol=1e-10 * np.abs(dense).max())
 
 
 def test_automatic_harmonics_reach_the_tolerance() -> None:
