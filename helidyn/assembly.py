@@ -70,9 +70,8 @@ def mesh_vector(psi_deg: float, helix_angle_deg: float, role: str) -> _FloatArra
 
     Examples
     --------
-    >>> import numpy as np
-    >>> np.round(mesh_vector(0.0, 30.0, "driver"), 4)
-    array([ 0.    , -0.866 ,  0.5   ,  0.    , -0.5   , -0.866 ])
+    >>> mesh_vector(0.0, 30.0, "driver").round(4).tolist()
+    [0.0, -0.866, 0.5, 0.0, -0.5, -0.866]
     """
     s, c = _sin_cos_deg(psi_deg)
     sb, cb = _sin_cos_deg(helix_angle_deg)
@@ -187,8 +186,8 @@ def _sum_of_outer(vectors: _FloatArray, weights: _FloatArray) -> _FloatArray:
 
 
 def _gear_arrays(system: GearSystem) -> tuple[_FloatArray, _FloatArray]:
-    mass = []
-    support = []
+    mass: list[float] = []
+    support: list[float] = []
     for gear in system.gears:
         r2 = gear.base_radius_m**2
         i_d = gear.diametral_inertia_kg_m2 / r2
@@ -251,7 +250,9 @@ def _static_load(system: GearSystem) -> _FloatArray:
     return load
 
 
-def _symmetry(system: GearSystem, mass_diag: _FloatArray, stiffness: _FloatArray) -> tuple[np.ndarray, _FloatArray] | None:
+def _symmetry(
+    system: GearSystem, mass_diag: _FloatArray, stiffness: _FloatArray
+) -> tuple[np.ndarray, _FloatArray] | None:
     """The 180° turn about the output axis that maps the stage onto itself, if any.
 
     Each mesh at ψ must have a partner at ψ + 180°; the partners define the gear
@@ -270,9 +271,7 @@ def _symmetry(system: GearSystem, mass_diag: _FloatArray, stiffness: _FloatArray
     for mesh in system.meshes:
         target = angle_key(mesh.psi_deg + 180.0)
         partners = [
-            other
-            for other in system.meshes
-            if abs((angle_key(other.psi_deg) - target + 180.0) % 360.0 - 180.0) < 1e-9
+            other for other in system.meshes if abs((angle_key(other.psi_deg) - target + 180.0) % 360.0 - 180.0) < 1e-9
         ]
         if len(partners) != 1:
             return None
@@ -320,7 +319,7 @@ def _check_elastic_definite(system: GearSystem, assembly: Assembly) -> None:
     try:
         np.linalg.cholesky(reduced - shift * np.eye(reduced.shape[0]))
     except np.linalg.LinAlgError:
-        omega2, shapes = assembly.elastic_modes
+        _omega2, shapes = assembly.elastic_modes
         raise _unsupported_message(system, shapes[:, 0]) from None
 
 
@@ -362,4 +361,3 @@ def check_supported(system: GearSystem) -> None:
     """
     # Assembling also checks; keep the result so that analyses need not repeat it.
     _ = system.assembly
-

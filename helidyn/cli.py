@@ -61,10 +61,7 @@ def _load_system(args: argparse.Namespace) -> GearSystem:
     if getattr(args, "system", None) and getattr(args, "preset", None):
         raise ModelError("give either --system or --preset, not both", field="system", value=args.system)
     if getattr(args, "system", None):
-        if args.system == "-":
-            system = GearSystem.from_json(sys.stdin.read())
-        else:
-            system = GearSystem.load(args.system)
+        system = GearSystem.from_json(sys.stdin.read()) if args.system == "-" else GearSystem.load(args.system)
     else:
         system = preset(getattr(args, "preset", None) or "reference")
     asymmetry = getattr(args, "asymmetry", None)
@@ -141,7 +138,8 @@ def sweep_summary(result: ForcedResponse, outputs: Sequence[str]) -> str:
     """A readable summary: per output the largest resonance peaks, in µm."""
     f = result.frequency_hz
     lines = [
-        f"sweep {f.min():g}-{f.max():g} Hz, {f.size} points, harmonics {result.harmonics.min()}-{result.harmonics.max()}",
+        f"sweep {f.min():g}-{f.max():g} Hz, {f.size} points, "
+        f"harmonics {result.harmonics.min()}-{result.harmonics.max()}",
         f"{'output':>7}  {'max RMS (µm)':>12}  at (Hz)   other peaks (Hz: µm)",
     ]
     for name in outputs:

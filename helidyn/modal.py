@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -95,9 +96,7 @@ class ModalResult:
             "frequency_hz": float(self.frequencies_hz[index]),
             "symmetry": self.symmetry[index],
             "kind": self.kind[index],
-            "mesh_energy_fraction": dict(
-                zip(self.mesh_names, self.mesh_energy_fraction[index].tolist(), strict=True)
-            ),
+            "mesh_energy_fraction": dict(zip(self.mesh_names, self.mesh_energy_fraction[index].tolist(), strict=True)),
             "kinetic_energy_by_gear": dict(
                 zip(self.gear_names, self.kinetic_energy_by_gear[index].tolist(), strict=True)
             ),
@@ -169,7 +168,7 @@ def _degenerate_groups(omega: np.ndarray) -> list[np.ndarray]:
     scale = max(float(omega.max(initial=0.0)), 1.0)
     gaps = np.diff(omega) > DEGENERACY_RTOL * np.maximum(omega[1:], 1e-6 * scale)
     bounds = [0, *(np.flatnonzero(gaps) + 1).tolist(), omega.size]
-    return [np.arange(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b - a > 1]
+    return [np.arange(a, b) for a, b in itertools.pairwise(bounds) if b - a > 1]
 
 
 def modal_analysis(system: GearSystem) -> ModalResult:
@@ -191,7 +190,7 @@ def modal_analysis(system: GearSystem) -> ModalResult:
     --------
     >>> import helidyn
     >>> modes = helidyn.modal_analysis(helidyn.reference_stage())
-    >>> [round(f, 1) for f in modes.frequencies_hz[:4]]
+    >>> modes.frequencies_hz[:4].round(1).tolist()
     [0.0, 612.1, 891.5, 1019.9]
     >>> modes.symmetry[1], modes.kind[1]
     ('A', 'mesh')
@@ -236,8 +235,7 @@ def modal_analysis(system: GearSystem) -> ModalResult:
 
     mesh_total = mesh_energy.sum(axis=1)
     kinds = tuple(
-        "rigid" if rigid[i] else ("mesh" if mesh_total[i] > MESH_FREE_TOL else "bearing")
-        for i in range(omega.size)
+        "rigid" if rigid[i] else ("mesh" if mesh_total[i] > MESH_FREE_TOL else "bearing") for i in range(omega.size)
     )
     symmetry = tuple(("A" if p < 0 else "B") if has_symmetry else None for p in parity)
     return ModalResult(

@@ -122,8 +122,8 @@ def static_response(system: GearSystem) -> StaticResponse:
     --------
     >>> import helidyn
     >>> static = helidyn.static_response(helidyn.reference_stage())
-    >>> [round(d * 1e6, 2) for d in static.mesh_deflection_m]  # µm, compression
-    [86.98, 86.98]
+    >>> (static.mesh_deflection_m * 1e6).round(2).tolist()  # µm, compression
+    [86.99, 86.99]
     """
     assembly = system.assembly
     displacement = _static_displacement(assembly)
@@ -176,7 +176,9 @@ class TimeHistory:
         try:
             return self.dof_names.index(name)
         except ValueError:
-            raise ModelError(f"unknown DOF {name!r}; DOF names are {', '.join(self.dof_names)}", field="outputs", value=name) from None
+            raise ModelError(
+                f"unknown DOF {name!r}; DOF names are {', '.join(self.dof_names)}", field="outputs", value=name
+            ) from None
 
     def rms(self, name: str) -> float:
         """RMS of a DOF with its mean removed (the record should span whole periods)."""
@@ -222,7 +224,7 @@ class _Problem:
         omega2, shapes = assembly.elastic_modes
         participation = assembly.mesh_vectors @ shapes
         energy = (assembly.mean_stiffness[:, None] * participation**2).sum(axis=0) / np.maximum(omega2, 1e-300)
-        active = energy > 1e-14
+        active = energy > 1e-24  # round-off level: dropping such a mode changes nothing at 1e-12
         passive = ~active
         s_plus = assembly.stiffness_amplitude * np.exp(1j * assembly.stiffness_phase_rad) / 2j
         e_plus = assembly.te_amplitude * np.exp(1j * assembly.te_phase_rad) / 2j
@@ -452,7 +454,9 @@ class ForcedResponse:
         try:
             return self.mesh_names.index(name)
         except ValueError:
-            raise ModelError(f"unknown mesh {name!r}; meshes are {', '.join(self.mesh_names)}", field="mesh", value=name) from None
+            raise ModelError(
+                f"unknown mesh {name!r}; meshes are {', '.join(self.mesh_names)}", field="mesh", value=name
+            ) from None
 
     # ---------------------------------------------------------------- per mesh
     @cached_property
@@ -647,9 +651,16 @@ def forced_response(
     True
     """
     omega_hz = as_frequencies(frequencies_hz)
-    if harmonics is not None:
-        if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not 1 <= harmonics <= MAX_HARMONICS:
-            raise ModelError(f"harmonics must be an integer in [1, {MAX_HARMONICS}], got {harmonics!r}", field="harmonics", value=harmonics)
+    if harmonics is not None and (
+        isinstance(harmonics, bool)
+        or not isinstance(harmonics, (int, np.integer))
+        or not 1 <= harmonics <= MAX_HARMONICS
+    ):
+        raise ModelError(
+            f"harmonics must be an integer in [1, {MAX_HARMONICS}], got {harmonics!r}",
+            field="harmonics",
+            value=harmonics,
+        )
     if not (isinstance(tol, (int, float)) and 0 < tol < 1):
         raise ModelError(f"tol must be in (0, 1), got {tol!r}", field="tol", value=tol)
     problem = _Problem.build(system)
@@ -723,7 +734,9 @@ def _adaptive(problem: _Problem, omega_all: np.ndarray, chunk: np.ndarray, tol: 
             pieces.append(_Piece(pending, count, x_now, current.deflection, size))
             return pieces
         if done.any():
-            pieces.append(_Piece(pending[done], count, x_now[:, :, done], current.deflection[:, :, done], size[:, done]))
+            pieces.append(
+                _Piece(pending[done], count, x_now[:, :, done], current.deflection[:, :, done], size[:, done])
+            )
         pending = pending[~done]
         previous = x_now[:, :, ~done]
     worst = omega_all[pending[0]] / (2 * math.pi)

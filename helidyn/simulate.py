@@ -64,10 +64,14 @@ class _Excitation:
 
 def _excitation(system: GearSystem, omega: float) -> _Excitation:
     a = system.assembly
-    return _Excitation(a.mean_stiffness, a.stiffness_amplitude, a.stiffness_phase_rad, a.te_amplitude, a.te_phase_rad, omega)
+    return _Excitation(
+        a.mean_stiffness, a.stiffness_amplitude, a.stiffness_phase_rad, a.te_amplitude, a.te_phase_rad, omega
+    )
 
 
-def _history(system: GearSystem, t: np.ndarray, x: np.ndarray, v: np.ndarray, exc: _Excitation, f_hz: float, method: str) -> TimeHistory:
+def _history(
+    system: GearSystem, t: np.ndarray, x: np.ndarray, v: np.ndarray, exc: _Excitation, f_hz: float, method: str
+) -> TimeHistory:
     a = system.assembly
     delta = x @ a.mesh_vectors.T - exc.te(t)
     force = exc.stiffness_at(t) * delta
@@ -129,8 +133,16 @@ def simulate(
     f_hz = float(as_frequencies(f_mesh_hz, "f_mesh_hz")[0])
     if method not in ("shooting", "transient"):
         raise ModelError(f"method must be 'shooting' or 'transient', got {method!r}", field="method", value=method)
-    if isinstance(samples_per_period, bool) or not isinstance(samples_per_period, (int, np.integer)) or samples_per_period < 4:
-        raise ModelError(f"samples_per_period must be an integer >= 4, got {samples_per_period!r}", field="samples_per_period", value=samples_per_period)
+    if (
+        isinstance(samples_per_period, bool)
+        or not isinstance(samples_per_period, (int, np.integer))
+        or samples_per_period < 4
+    ):
+        raise ModelError(
+            f"samples_per_period must be an integer >= 4, got {samples_per_period!r}",
+            field="samples_per_period",
+            value=samples_per_period,
+        )
     if periods is not None and (isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1):
         raise ModelError(f"periods must be a positive integer, got {periods!r}", field="periods", value=periods)
     omega = 2 * math.pi * f_hz
@@ -179,12 +191,16 @@ def _transient(
     else:
         x0, xd0 = (np.asarray(part, dtype=float) for part in initial_state)
         if x0.shape != (n,) or xd0.shape != (n,) or not (np.all(np.isfinite(x0)) and np.all(np.isfinite(xd0))):
-            raise ModelError(f"initial_state must be two finite arrays of {n} values", field="initial_state", value=None)
+            raise ModelError(
+                f"initial_state must be two finite arrays of {n} values", field="initial_state", value=None
+            )
     period = 1.0 / f_hz
     t_eval = np.arange(periods * samples_per_period + 1) * (period / samples_per_period)
     scale = _displacement_scale(system)
     atol = np.concatenate([np.full(n, scale), np.full(n, scale * omega)]) * rtol * 1e-3
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate([x0, xd0]), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs, (0.0, t_eval[-1]), np.concatenate([x0, xd0]), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol
+    )
     if not sol.success:
         raise ConvergenceError(f"time integration failed at {f_hz:g} Hz: {sol.message}")
     return _history(system, sol.t, sol.y[:n].T, sol.y[n:].T, exc, f_hz, "transient")
@@ -198,7 +214,9 @@ def _displacement_scale(system: GearSystem) -> float:
     return max(static, float(a.te_amplitude.max(initial=0.0)), 1e-12)
 
 
-def _shooting(system: GearSystem, f_hz: float, omega: float, periods: int, samples_per_period: int, rtol: float) -> TimeHistory:
+def _shooting(
+    system: GearSystem, f_hz: float, omega: float, periods: int, samples_per_period: int, rtol: float
+) -> TimeHistory:
     a = system.assembly
     basis = a.elastic_basis  # X = B η, Bᵀ M B = I
     r = basis.shape[1]

@@ -47,32 +47,24 @@ _NAME_PATTERN = re.compile(r"^[A-Za-z0-9_\-]{1,32}$")
 def _number(value: object, field_name: str) -> float:
     """Return ``value`` as a finite float, or raise naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ModelError(
-            f"{field_name} must be a number, got {value!r}", field=field_name, value=value
-        )
+        raise ModelError(f"{field_name} must be a number, got {value!r}", field=field_name, value=value)
     number = float(value)
     if not math.isfinite(number):
-        raise ModelError(
-            f"{field_name} must be finite, got {value!r}", field=field_name, value=value
-        )
+        raise ModelError(f"{field_name} must be finite, got {value!r}", field=field_name, value=value)
     return number
 
 
 def _positive(value: object, field_name: str) -> float:
     number = _number(value, field_name)
     if number <= 0.0:
-        raise ModelError(
-            f"{field_name} must be positive, got {value!r}", field=field_name, value=value
-        )
+        raise ModelError(f"{field_name} must be positive, got {value!r}", field=field_name, value=value)
     return number
 
 
 def _non_negative(value: object, field_name: str) -> float:
     number = _number(value, field_name)
     if number < 0.0:
-        raise ModelError(
-            f"{field_name} must be >= 0, got {value!r}", field=field_name, value=value
-        )
+        raise ModelError(f"{field_name} must be >= 0, got {value!r}", field=field_name, value=value)
     return number
 
 
@@ -91,10 +83,7 @@ def _with_prefix(error: ModelError, prefix: str) -> ModelError:
     inner = error.field or ""
     full = f"{prefix}.{inner}" if inner else prefix
     message = str(error)
-    if inner and message.startswith(inner):
-        message = full + message[len(inner) :]
-    else:
-        message = f"{prefix}: {message}"
+    message = full + message[len(inner) :] if inner and message.startswith(inner) else f"{prefix}: {message}"
     return ModelError(message, field=full, value=error.value)
 
 
@@ -429,8 +418,10 @@ class GearSystem:
             if is_input:
                 torques[index] = gear.torque_nm
             elif gear.torque_nm != 0.0:
-                role = "only driven" if is_driven[index] and not is_driver[index] else (
-                    "an idler" if is_driven[index] else "not meshed"
+                role = (
+                    "only driven"
+                    if is_driven[index] and not is_driver[index]
+                    else ("an idler" if is_driven[index] else "not meshed")
                 )
                 raise ModelError(
                     f"gears[{index}].torque_nm must be 0 for gear {gear.name!r}, which is {role}: only input "
@@ -554,9 +545,7 @@ class GearSystem:
         torque_nm = _number(torque_nm, "input_torque_nm")
         inputs = set(self.input_gears)
         return self.replace(
-            gears=tuple(
-                dataclasses.replace(g, torque_nm=torque_nm) if g.name in inputs else g for g in self.gears
-            )
+            gears=tuple(dataclasses.replace(g, torque_nm=torque_nm) if g.name in inputs else g for g in self.gears)
         )
 
     def with_asymmetry(self, asymmetry: float) -> GearSystem:
@@ -611,7 +600,12 @@ class GearSystem:
 
         Errors name the field by its path, e.g. ``gears[1].mass_kg``.
         """
-        _check_keys(data, ("name", "helix_angle_deg", "damping_ratio", "gears", "meshes"), ("helix_angle_deg", "gears", "meshes"), "system")
+        _check_keys(
+            data,
+            ("name", "helix_angle_deg", "damping_ratio", "gears", "meshes"),
+            ("helix_angle_deg", "gears", "meshes"),
+            "system",
+        )
         gears_data = data["gears"]
         meshes_data = data["meshes"]
         for key, value in (("gears", gears_data), ("meshes", meshes_data)):
@@ -649,7 +643,9 @@ class GearSystem:
         try:
             text = Path(path).read_text(encoding="utf-8")
         except OSError as error:
-            raise ModelError(f"cannot read system file {str(path)!r}: {error.strerror}", field="system", value=str(path)) from None
+            raise ModelError(
+                f"cannot read system file {str(path)!r}: {error.strerror}", field="system", value=str(path)
+            ) from None
         return cls.from_json(text)
 
     def save(self, path: str | Path) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -17,10 +18,14 @@ positive = st.floats(min_value=0.5, max_value=2.0)
 @st.composite
 def stages(draw: st.DrawFn) -> helidyn.GearSystem:
     n_pinions = draw(st.integers(min_value=1, max_value=4))
-    angles = draw(st.lists(st.floats(min_value=0.0, max_value=359.0), min_size=n_pinions, max_size=n_pinions, unique=True))
+    angles = draw(
+        st.lists(st.floats(min_value=0.0, max_value=359.0), min_size=n_pinions, max_size=n_pinions, unique=True)
+    )
     # keep pinions at least 20 degrees apart
     angles = sorted(angles)
-    if any(abs(a - b) < 20.0 for a, b in zip(angles, angles[1:])) or (len(angles) > 1 and angles[0] + 360 - angles[-1] < 20):
+    if any(abs(a - b) < 20.0 for a, b in itertools.pairwise(angles)) or (
+        len(angles) > 1 and angles[0] + 360 - angles[-1] < 20
+    ):
         angles = [i * 360.0 / n_pinions for i in range(n_pinions)]
 
     def gear(name: str, torque: float) -> helidyn.Gear:
@@ -38,7 +43,7 @@ def stages(draw: st.DrawFn) -> helidyn.GearSystem:
     output = gear("out", 0.0)
     pinions = [gear(f"p{i}", 1000.0 * draw(positive)) for i in range(n_pinions)]
     meshes = []
-    for pinion, angle in zip(pinions, angles):
+    for pinion, angle in zip(pinions, angles, strict=False):
         km = 2e8 * draw(positive)
         meshes.append(
             helidyn.Mesh(

@@ -28,7 +28,12 @@ def test_mesh_vector_reproduces_document_delta(psi_deg: float, beta_deg: float) 
     rng = np.random.default_rng(1)
     for _ in range(5):
         xi, xj = rng.normal(size=6), rng.normal(size=6)
-        expected = document_delta(dict(zip(COORDS, xi)), dict(zip(COORDS, xj)), math.radians(psi_deg), math.radians(beta_deg))
+        expected = document_delta(
+            dict(zip(COORDS, xi, strict=False)),
+            dict(zip(COORDS, xj, strict=False)),
+            math.radians(psi_deg),
+            math.radians(beta_deg),
+        )
         got = mesh_vector(psi_deg, beta_deg, "driver") @ xi + mesh_vector(psi_deg, beta_deg, "driven") @ xj
         assert got == pytest.approx(expected, abs=1e-14)
 
@@ -44,8 +49,8 @@ def test_document_equations_have_two_sign_errors() -> None:
     s, c, sb, cb = math.sin(psi), math.cos(psi), math.sin(beta), math.cos(beta)
     printed_output = {"y": cb * c, "x": cb * s, "z": sb, "wy": -sb * c, "wx": sb * s, "u": -cb}
     printed_input = {"y": -cb * c, "x": cb * s, "z": sb, "wy": -sb * c, "wx": sb * s, "u": -cb}
-    v_out = dict(zip(COORDS, mesh_vector(23.0, 30.0, "driven")))
-    v_in = dict(zip(COORDS, mesh_vector(23.0, 30.0, "driver")))
+    v_out = dict(zip(COORDS, mesh_vector(23.0, 30.0, "driven"), strict=False))
+    v_in = dict(zip(COORDS, mesh_vector(23.0, 30.0, "driver"), strict=False))
     for coordinate in COORDS:
         assert v_in[coordinate] == pytest.approx(printed_input[coordinate], abs=1e-15)
     wrong = {q for q in COORDS if not math.isclose(v_out[q], printed_output[q], abs_tol=1e-15)}
@@ -129,5 +134,8 @@ def test_symmetry_operator_commutes(reference: helidyn.GearSystem) -> None:
 
 
 def test_symmetry_is_lost_when_the_meshes_differ(reference: helidyn.GearSystem) -> None:
-    meshes = (reference.meshes[0], reference.meshes[1].__class__(**{**reference.meshes[1].to_dict(), "mean_stiffness_n_per_m": 2.2e8}))
+    meshes = (
+        reference.meshes[0],
+        reference.meshes[1].__class__(**{**reference.meshes[1].to_dict(), "mean_stiffness_n_per_m": 2.2e8}),
+    )
     assert reference.replace(meshes=meshes).assembly.symmetry_perm is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -36,7 +37,9 @@ def test_frequencies_ascending_and_rotation_exactly_zero(reference_modes: helidy
         (710, "tilt", 1),  # sqrt(kwy r²/I)
     ],
 )
-def test_closed_form_frequencies(reference_modes: helidyn.ModalResult, stiffness_n_per_um: float, inertia: str, count: int) -> None:
+def test_closed_form_frequencies(
+    reference_modes: helidyn.ModalResult, stiffness_n_per_um: float, inertia: str, count: int
+) -> None:
     k = stiffness_n_per_um * N_PER_UM
     m = 4.14 if inertia == "mass" else 0.0058 / 0.075**2
     expected = math.sqrt(k / m) / (2 * math.pi)
@@ -87,7 +90,7 @@ def test_type_a_and_b_patterns(reference_modes: helidyn.ModalResult) -> None:
     scale = np.abs(reference_modes.shapes).max()
     tol = 1e-9 * scale
     for i, cls in enumerate(reference_modes.symmetry):
-        v = lambda name: _value(reference_modes, i, name)  # noqa: E731
+        v = functools.partial(_value, reference_modes, i)
         if cls == "A":
             assert v("y1") == pytest.approx(v("y3"), abs=tol)
             assert v("wy1") == pytest.approx(v("wy3"), abs=tol)
@@ -114,7 +117,7 @@ def test_document_output_relations_hold_for_mesh_modes(reference_modes: helidyn.
     for i, cls in enumerate(reference_modes.symmetry):
         if reference_modes.kind[i] != "mesh":
             continue
-        v = lambda name: _value(reference_modes, i, name)  # noqa: E731
+        v = functools.partial(_value, reference_modes, i)
         if cls == "A":
             assert v("y2") == pytest.approx(-(v("y1") + v("y3")), abs=tol)
             assert v("wy2") == pytest.approx(v("wy1") + v("wy3"), abs=tol)

@@ -36,9 +36,7 @@ def test_reference_stage_is_table1(reference: GearSystem) -> None:
 
 
 def test_dof_names_follow_the_document(reference: GearSystem) -> None:
-    assert reference.dof_names == tuple(
-        c + g for g in ("2", "1", "3") for c in ("x", "y", "z", "wx", "wy", "u")
-    )
+    assert reference.dof_names == tuple(c + g for g in ("2", "1", "3") for c in ("x", "y", "z", "wx", "wy", "u"))
 
 
 def test_json_round_trip(reference: GearSystem) -> None:

@@ -50,11 +50,15 @@ def test_transient_from_static_settles_to_the_periodic_state(reference: helidyn.
 
 @pytest.mark.parametrize("f_hz", [300.0, 1029.1, 2154.2, 2629.8, 4408.8])
 def test_against_dense_hill(f_hz: float) -> None:
-    stage = helidyn.reference_stage().with_asymmetry(0.2).with_meshes(
-        stiffness_amplitude_n_per_m=4e7, stiffness_phase_deg=35.0, te_phase_deg=-60.0
+    stage = (
+        helidyn.reference_stage()
+        .with_asymmetry(0.2)
+        .with_meshes(stiffness_amplitude_n_per_m=4e7, stiffness_phase_deg=35.0, te_phase_deg=-60.0)
     )
     # Meshes that differ from each other (amplitude and phases), as a real stage's do.
-    second = dataclasses.replace(stage.meshes[1], stiffness_amplitude_n_per_m=1e7, stiffness_phase_deg=80.0, te_phase_deg=10.0)
+    second = dataclasses.replace(
+        stage.meshes[1], stiffness_amplitude_n_per_m=1e7, stiffness_phase_deg=80.0, te_phase_deg=10.0
+    )
     for variant in (stage, stage.replace(meshes=(stage.meshes[0], second))):
         fast = helidyn.forced_response(variant, [f_hz], harmonics=10)
         dense = dense_hill(variant, f_hz, 10)

@@ -42,7 +42,11 @@ def test_asymmetry_excites_type_a_modes(reference: helidyn.GearSystem, reference
     peaks = f[1:-1][(y2[1:-1] > y2[:-2]) & (y2[1:-1] > y2[2:])]
     big = peaks[np.argsort(-np.interp(peaks, f, y2))][:2]
     type_a = reference_modes.frequencies_hz[
-        [i for i, (c, k) in enumerate(zip(reference_modes.symmetry, reference_modes.kind)) if c == "A" and k == "mesh"]
+        [
+            i
+            for i, (c, k) in enumerate(zip(reference_modes.symmetry, reference_modes.kind, strict=False))
+            if c == "A" and k == "mesh"
+        ]
     ]
     for peak in big:
         assert np.min(np.abs(type_a - peak)) < 0.01 * peak

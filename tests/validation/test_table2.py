@@ -14,7 +14,7 @@ def test_all_18_frequencies_within_0_05_percent(reference_modes: helidyn.ModalRe
     assert model.size == published.size == 18
     assert abs(model[0]) < 1e-3
     relative = np.abs(model[1:] / published[1:] - 1)
-    assert relative.max() < 5e-4, dict(zip(published[1:], model[1:]))
+    assert relative.max() < 5e-4, dict(zip(published[1:], model[1:], strict=False))
 
 
 def test_within_0_05_hz(reference_modes: helidyn.ModalResult) -> None:
