@@ -43,8 +43,8 @@ __all__ = [
     "static_response",
 ]
 
-#: Harmonic counts tried in turn until two successive ones agree.
-HARMONIC_LADDER = (4, 6, 8, 11, 14, 18, 23, 28, 32)
+#: Harmonic counts tried in turn until the estimated truncation error is below tolerance.
+HARMONIC_LADDER = (6, 8, 11, 14, 18, 23, 28, 32)
 #: The most harmonics a response may use.
 MAX_HARMONICS = 32
 
@@ -282,6 +282,10 @@ def _solve_small(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 class _Harmonics:
     modal: np.ndarray  # (r, H+1, n_f) mesh-active modal coordinates, harmonics 0..H
     deflection: np.ndarray  # (n_mesh, H+1, n_f): y = Vᵀ X (without e)
+    # Estimated truncation error in modal coordinates: the change of harmonic H and
+    # the first neglected harmonic H+1, each (r, n_f).
+    error_top: np.ndarray
+    error_next: np.ndarray
 
 
 def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics:
@@ -292,10 +296,13 @@ def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics
     n_h = n_harmonics + 1
     h_omega = np.arange(n_h)[:, None] * omega[None, :]  # (H+1, n_f)
     # Modal dynamic stiffness, diagonal: ω_r² − (hω)² + i·2ζω_r·hω.
-    d = np.empty((r, n_h, n_f), dtype=complex)
-    d.real = problem.omega2[:, None, None] - h_omega**2
-    d.imag = problem.damping[:, None, None] * h_omega
-    inv_d = 1.0 / d
+    # Its inverse in real arithmetic (complex division is several times slower).
+    d_real = problem.omega2[:, None, None] - h_omega**2
+    d_imag = problem.damping[:, None, None] * h_omega
+    scale = 1.0 / (d_real * d_real + d_imag * d_imag)
+    inv_d = np.empty((r, n_h, n_f), dtype=complex)
+    np.multiply(d_real, scale, out=inv_d.real)
+    np.multiply(d_imag, -scale, out=inv_d.imag)
     # Mesh receptance G_h = U diag(1/d_h) Uᵀ and the modal forcing f_h (harmonics 0..2 only).
     pair_products = (u[:, None, :] * u[None, :, :]).reshape(n_mesh * n_mesh, r)
     g_matrix = (pair_products @ inv_d.reshape(r, -1)).reshape(n_mesh, n_mesh, n_h, n_f)
@@ -347,8 +354,21 @@ def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics
     z[:, :-1] += sm[:, :, None] * y[:, 1:]
     if n_harmonics >= 1:
         z[:, 0] += sp * np.conj(y[:, 1])
-    modal = (forcing[:, :, None] - (u.T @ z.reshape(n_mesh, -1)).reshape(r, n_h, n_f)) * inv_d
-    return _Harmonics(modal=modal, deflection=y)
+    modal = (u.T @ z.reshape(n_mesh, -1)).reshape(r, n_h, n_f)
+    np.subtract(forcing[:, :, None], modal, out=modal)
+    modal *= inv_d
+    # Truncation error, to leading order: the first neglected harmonic is driven by
+    # S+ y_H (no direct forcing beyond harmonic 2), and feeds back on harmonic H through S- y_{H+1}.
+    h_next = (n_harmonics + 1) * omega
+    next_real = problem.omega2[:, None] - h_next**2
+    next_imag = problem.damping[:, None] * h_next
+    inv_next = (next_real - 1j * next_imag) / (next_real**2 + next_imag**2)
+    error_next = -inv_next * (u.T @ (sp * y[:, -1]))
+    if n_harmonics + 1 <= 2:
+        error_next += inv_next * (problem.excitation[n_harmonics + 1] @ u)[:, None]
+    y_next = u @ error_next
+    error_top = -inv_d[:, -1] * (u.T @ (sm * y_next))
+    return _Harmonics(modal=modal, deflection=y, error_top=error_top, error_next=error_next)
 
 
 def _rms_from_harmonics(coefficients: np.ndarray, axis: int) -> np.ndarray:
@@ -705,31 +725,27 @@ def _pair_sum(interleaved: np.ndarray) -> np.ndarray:
 
 
 def _adaptive(problem: _Problem, omega_all: np.ndarray, chunk: np.ndarray, tol: float) -> list[_Piece]:
-    """Raise the harmonic count per frequency until two successive counts agree.
+    """Raise the harmonic count per frequency until the truncation error is below ``tol``.
 
-    The check is per DOF, on the dynamic harmonics (relative to that DOF's own
-    size, with a floor of 1e-6 of the largest DOF for DOFs that vanish by
-    symmetry) and on the mean.  Arrays are (quantity, harmonic, frequency).
+    The error of a solve with H harmonics is estimated from that solve: the
+    first neglected harmonic (driven by harmonic H through the stiffness
+    variation) and its feedback on harmonic H.  Each DOF must have both below
+    ``0.1·tol`` of its own RMS content (with a floor of 1e-6 of the largest DOF,
+    for DOFs that vanish by symmetry).  Arrays are (quantity, harmonic, frequency).
     """
     pieces = []
     pending = chunk
-    previous = problem.to_dofs(_solve(problem, omega_all[pending], HARMONIC_LADDER[0]).modal)
-    for count in HARMONIC_LADDER[1:]:
+    safety = 0.1
+    for count in HARMONIC_LADDER:
         current = _solve(problem, omega_all[pending], count)
         x_now = problem.to_dofs(current.modal)  # (n, H+1, n_p)
-        n_prev = previous.shape[1]
-        # Squared norms over harmonics per DOF, on float views (real and imaginary interleaved).
-        diff = (x_now[:, 1:n_prev] - previous[:, 1:]).view(float)
-        change = _pair_sum(np.einsum("nhf,nhf->nf", diff, diff))
-        size = _pair_sum(np.einsum("nhf,nhf->nf", x_now[:, 1:].view(float), x_now[:, 1:].view(float)))
-        tail = x_now[:, n_prev:].view(float)  # harmonics the previous count did not have
-        change += _pair_sum(np.einsum("nhf,nhf->nf", tail, tail))
+        dynamic = x_now[:, 1:].view(float)
+        size = _pair_sum(np.einsum("nhf,nhf->nf", dynamic, dynamic))  # (n, n_p)
+        top = problem.to_dofs(current.error_top)
+        nxt = problem.to_dofs(current.error_next)
+        error = top.real**2 + top.imag**2 + nxt.real**2 + nxt.imag**2
         floor = 1e-12 * size.max(axis=0)  # (1e-6)² on squared sizes
-        mean_change = np.abs(x_now[:, 0] - previous[:, 0])
-        mean_size = np.abs(x_now[:, 0])
-        ok_dynamic = np.all(change <= tol**2 * np.maximum(size, floor), axis=0)
-        ok_mean = np.all(mean_change <= tol * np.maximum(mean_size, 1e-6 * mean_size.max(axis=0)), axis=0)
-        done = ok_dynamic & ok_mean
+        done = np.all(error <= (safety * tol) ** 2 * np.maximum(size, floor), axis=0)
         if done.all():
             pieces.append(_Piece(pending, count, x_now, current.deflection, size))
             return pieces
@@ -738,7 +754,6 @@ def _adaptive(problem: _Problem, omega_all: np.ndarray, chunk: np.ndarray, tol: 
                 _Piece(pending[done], count, x_now[:, :, done], current.deflection[:, :, done], size[:, done])
             )
         pending = pending[~done]
-        previous = x_now[:, :, ~done]
     worst = omega_all[pending[0]] / (2 * math.pi)
     raise ConvergenceError(
         f"harmonic balance did not converge to tol={tol:g} with {HARMONIC_LADDER[-1]} harmonics at "
