@@ -127,31 +127,24 @@ class ModalResult:
         return "\n".join(lines)
 
 
-def _canonical_basis(group: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
-    """A reproducible M-orthonormal basis of the span of ``group``'s columns.
+def _greedy_basis(factor: np.ndarray, count: int) -> np.ndarray:
+    """A reproducible orthonormal basis of the subspace with projector ``factor @ factor.T``.
 
-    Greedy pivoting picks the DOFs that carry the most of the subspace; the basis is
-    then made echelon on those DOFs, which for uncoupled local modes gives one
-    DOF (or one symmetric pair) per mode.
+    Greedy pivoting: the first vector is the projection of the DOF that the
+    subspace carries most of, the next one the same within what is left, and
+    so on.  For uncoupled local modes this gives one DOF (or one symmetric
+    pair) per mode, whatever basis the eigen-solver returned.  Works in the
+    mass-weighted space, where the mode shapes are orthonormal.
     """
-    if group.shape[1] == 1:
-        return group
-    weighted = np.sqrt(mass_diag)[:, None] * group
-    # Greedy column pivoting (as in pivoted QR of weightedᵀ): the DOF with the largest residual.
-    residual = weighted.T.copy()
-    pivots = []
-    for _ in range(group.shape[1]):
-        pivot = int(np.argmax(np.einsum("kn,kn->n", residual, residual)))
-        pivots.append(pivot)
-        direction = residual[:, pivot] / np.linalg.norm(residual[:, pivot])
-        residual -= np.outer(direction, direction @ residual)
-    echelon = weighted @ np.linalg.inv(weighted[pivots, :])
-    # Gram-Schmidt in pivot order keeps the first vector on its own pivot DOF.
-    for j in range(echelon.shape[1]):
-        for i in range(j):
-            echelon[:, j] -= (echelon[:, i] @ echelon[:, j]) * echelon[:, i]
-        echelon[:, j] /= np.linalg.norm(echelon[:, j])
-    return echelon / np.sqrt(mass_diag)[:, None]
+    vectors = []
+    rest = factor
+    for _ in range(count):
+        pivot = int(np.argmax(np.einsum("nk,nk->n", rest, rest)))
+        vector = rest @ rest[pivot]
+        vector /= np.linalg.norm(vector)
+        vectors.append(vector)
+        rest = rest - np.outer(vector, vector @ rest)
+    return np.stack(vectors, axis=1)
 
 
 def _fix_signs(shapes: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
@@ -203,25 +196,31 @@ def modal_analysis(system: GearSystem) -> ModalResult:
     shapes = np.concatenate([assembly.rigid_modes, elastic], axis=1)
 
     has_symmetry = assembly.symmetry_perm is not None
+    sqrt_m = np.sqrt(mass)
+    weighted = sqrt_m[:, None] * shapes  # orthonormal columns
+    for group in _degenerate_groups(omega):
+        block = weighted[:, group]
+        if has_symmetry:
+            # P maps equal masses onto each other, so it acts unchanged on weighted shapes.
+            # Inside the group, (I ± C)/2 with C = Wᵀ P W project onto the P-even / P-odd modes.
+            c = block.T @ assembly.apply_symmetry(block)
+            eye = np.eye(group.size)
+            parts = []
+            for sign in (-1.0, 1.0):  # odd (Type A) first, then even (Type B)
+                projector = 0.5 * (eye + sign * c)
+                count = round(float(np.trace(projector)))
+                if count:
+                    parts.append(_greedy_basis(block @ projector, count))
+            block = np.concatenate(parts, axis=1)
+        else:
+            block = _greedy_basis(block, group.size)
+        weighted[:, group] = block
+    shapes = _fix_signs(weighted / sqrt_m[:, None], mass)
     parity = np.zeros(shapes.shape[1])
     if has_symmetry:
-        parity = np.einsum("ij,ij->j", shapes, mass[:, None] * assembly.apply_symmetry(shapes))
-    for group in _degenerate_groups(omega):
-        block = shapes[:, group]
-        if has_symmetry:
-            # Diagonalise the symmetry inside the group: each mode becomes P-even or P-odd.
-            p_block = block.T @ (mass[:, None] * assembly.apply_symmetry(block))
-            values, rotation = np.linalg.eigh(0.5 * (p_block + p_block.T))
-            block = block @ rotation
-            parts = [np.flatnonzero(values < 0), np.flatnonzero(values >= 0)]
-            block = np.concatenate([_canonical_basis(block[:, part], mass) for part in parts if part.size], axis=1)
-            parity[group] = np.einsum("ij,ij->j", block, mass[:, None] * assembly.apply_symmetry(block))
-        else:
-            block = _canonical_basis(block, mass)
-        shapes[:, group] = block
-    shapes = _fix_signs(shapes, mass)
-    if has_symmetry and np.any(np.abs(np.abs(parity) - 1.0) > 1e-6):
-        raise ConvergenceError("symmetry adaptation failed: a mode is neither symmetric nor antisymmetric")
+        parity = np.einsum("ij,ij->j", weighted, assembly.apply_symmetry(weighted))
+        if np.any(np.abs(np.abs(parity) - 1.0) > 1e-6):
+            raise ConvergenceError("symmetry adaptation failed: a mode is neither symmetric nor antisymmetric")
 
     # Energies: for mass-normalised shapes the strain energy is ω² (×½).
     safe_omega2 = np.where(omega > 0, omega**2, 1.0)
