@@ -216,7 +216,14 @@ def _cmd_static(args: argparse.Namespace, out: TextIO) -> None:
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> None:
     system = _load_system(args)
     outputs = _outputs(args.outputs, system, _default_outputs(system))
-    history = simulate(system, args.f_mesh, periods=args.periods, method=args.method, samples_per_period=args.samples)
+    history = simulate(
+        system,
+        args.f_mesh,
+        periods=args.periods,
+        method=args.method,
+        samples_per_period=args.samples,
+        progress=_ProgressBar(args.method),
+    )
     if args.json:
         _print_json(history.to_dict(outputs), out)
         return

@@ -17,19 +17,53 @@ modal truncation), which makes them its cross-check.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import ConvergenceError, ModelError
-from .response import TimeHistory, as_frequencies
+from .response import ProgressCallback, TimeHistory, as_frequencies, static_response
 
 if TYPE_CHECKING:
     from .system import GearSystem
 
 __all__ = ["damping_matrix", "simulate"]
+
+
+@dataclass
+class _Report:
+    """Turns integration time into ``progress(done, total)`` calls, at most ten a second."""
+
+    callback: ProgressCallback | None
+    total: int = 1000
+    last: float = field(default=-1.0)
+
+    def at(self, fraction: float) -> None:
+        now = time.monotonic()
+        if self.callback is not None and now - self.last >= 0.1:
+            self.last = now
+            self.callback(min(int(self.total * fraction), self.total - 1), self.total)
+
+    def finish(self) -> None:
+        if self.callback is not None:
+            self.callback(self.total, self.total)
+
+    def track(
+        self, rhs: Callable[[float, np.ndarray], np.ndarray], t_end: float, start: float, stop: float
+    ) -> Callable[[float, np.ndarray], np.ndarray]:
+        """``rhs`` reporting progress from ``start`` to ``stop`` as t runs to ``t_end``."""
+        if self.callback is None:
+            return rhs
+
+        def tracked(t: float, y: np.ndarray) -> np.ndarray:
+            self.at(start + (stop - start) * t / t_end)
+            return rhs(t, y)
+
+        return tracked
 
 
 def damping_matrix(system: GearSystem) -> np.ndarray:
@@ -96,6 +130,7 @@ def simulate(
     samples_per_period: int = 64,
     initial_state: tuple[np.ndarray, np.ndarray] | None = None,
     rtol: float = 1e-10,
+    progress: ProgressCallback | None = None,
 ) -> TimeHistory:
     """Integrate the equations of motion at mesh frequency ``f_mesh_hz``.
 
@@ -115,6 +150,8 @@ def simulate(
         Transient only; default: static equilibrium, at rest.
     rtol : float
         Relative tolerance of the integrator (DOP853).
+    progress : callable, optional
+        ``progress(done, total)`` a few times a second while integrating.
 
     Returns
     -------
@@ -146,17 +183,22 @@ def simulate(
     if periods is not None and (isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1):
         raise ModelError(f"periods must be a positive integer, got {periods!r}", field="periods", value=periods)
     omega = 2 * math.pi * f_hz
+    report = _Report(progress)
     if method == "shooting":
         if initial_state is not None:
             raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
-        return _shooting(system, f_hz, omega, periods or 1, samples_per_period, rtol)
+        history = _shooting(system, f_hz, omega, periods or 1, samples_per_period, rtol, report)
+        report.finish()
+        return history
     if periods is None:
         omega2, _ = system.assembly.elastic_modes
         decay_rate = system.damping_ratio * math.sqrt(float(omega2[0]))
         if decay_rate <= 0:
             raise ModelError("an undamped system never settles: give periods explicitly", field="periods", value=None)
         periods = max(1, math.ceil(math.log(1e8) / decay_rate * f_hz))
-    return _transient(system, f_hz, omega, periods, samples_per_period, initial_state, rtol)
+    history = _transient(system, f_hz, omega, periods, samples_per_period, initial_state, rtol, report)
+    report.finish()
+    return history
 
 
 def _transient(
@@ -167,6 +209,7 @@ def _transient(
     samples_per_period: int,
     initial_state: tuple[np.ndarray, np.ndarray] | None,
     rtol: float,
+    report: _Report,
 ) -> TimeHistory:
     a = system.assembly
     n = a.n_dof
@@ -184,8 +227,6 @@ def _transient(
         return np.concatenate([xd, inv_m * force])
 
     if initial_state is None:
-        from .response import static_response
-
         x0 = static_response(system).displacement_m
         xd0 = np.zeros(n)
     else:
@@ -199,7 +240,13 @@ def _transient(
     scale = _displacement_scale(system)
     atol = np.concatenate([np.full(n, scale), np.full(n, scale * omega)]) * rtol * 1e-3
     sol = solve_ivp(
-        rhs, (0.0, t_eval[-1]), np.concatenate([x0, xd0]), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol
+        report.track(rhs, t_eval[-1], 0.0, 1.0),
+        (0.0, t_eval[-1]),
+        np.concatenate([x0, xd0]),
+        method="DOP853",
+        t_eval=t_eval,
+        rtol=rtol,
+        atol=atol,
     )
     if not sol.success:
         raise ConvergenceError(f"time integration failed at {f_hz:g} Hz: {sol.message}")
@@ -208,14 +255,12 @@ def _transient(
 
 def _displacement_scale(system: GearSystem) -> float:
     a = system.assembly
-    from .response import static_response
-
     static = float(np.abs(static_response(system).displacement_m).max())
     return max(static, float(a.te_amplitude.max(initial=0.0)), 1e-12)
 
 
 def _shooting(
-    system: GearSystem, f_hz: float, omega: float, periods: int, samples_per_period: int, rtol: float
+    system: GearSystem, f_hz: float, omega: float, periods: int, samples_per_period: int, rtol: float, report: _Report
 ) -> TimeHistory:
     a = system.assembly
     basis = a.elastic_basis  # X = B η, Bᵀ M B = I
@@ -252,7 +297,9 @@ def _shooting(
     start[:, : 2 * r] = np.eye(2 * r)
     atol = np.ones((2 * r, 2 * r + 1)) * rtol * 1e-3
     atol[:, -1] *= scale
-    sol = solve_ivp(rhs, (0.0, period), start.ravel(), method="DOP853", rtol=rtol, atol=atol.ravel())
+    sol = solve_ivp(
+        report.track(rhs, period, 0.0, 0.8), (0.0, period), start.ravel(), method="DOP853", rtol=rtol, atol=atol.ravel()
+    )
     if not sol.success:
         raise ConvergenceError(f"monodromy integration failed at {f_hz:g} Hz: {sol.message}")
     end = sol.y[:, -1].reshape(2 * r, 2 * r + 1)
@@ -266,7 +313,7 @@ def _shooting(
 
     t_eval = np.arange(periods * samples_per_period) * (period / samples_per_period)
     run = solve_ivp(
-        rhs_single,
+        report.track(rhs_single, periods * period, 0.8, 1.0),
         (0.0, periods * period),
         periodic_start,
         method="DOP853",
