@@ -13,7 +13,6 @@ import argparse
 import csv
 import io
 import json
-import math
 import sys
 import time
 from collections.abc import Sequence
@@ -25,13 +24,19 @@ from . import __version__
 from .errors import HelidynError, ModelError
 from .modal import modal_analysis
 from .presets import PRESETS, preset
-from .response import ForcedResponse, forced_response, static_response
+from .response import (
+    DEFAULT_OUTPUTS,
+    ForcedResponse,
+    default_outputs,
+    forced_response,
+    linear_frequencies,
+    static_response,
+)
 from .simulate import simulate
 from .system import GearSystem
 
 __all__ = ["main"]
 
-DEFAULT_OUTPUTS = ("z2", "u2", "y2", "wy2")
 _UM = 1e6  # m -> µm
 
 
@@ -87,10 +92,6 @@ def _outputs(text: str | None, system: GearSystem, default: Sequence[str]) -> li
     return names
 
 
-def _default_outputs(system: GearSystem) -> tuple[str, ...]:
-    return DEFAULT_OUTPUTS if all(name in system.dof_names for name in DEFAULT_OUTPUTS) else system.dof_names[:6]
-
-
 def _print_json(data: Any, out: TextIO) -> None:
     json.dump(data, out, indent=None, separators=(",", ":"), allow_nan=False)
     out.write("\n")
@@ -118,13 +119,11 @@ def _cmd_modes(args: argparse.Namespace, out: TextIO) -> None:
 def _sweep_frequencies(args: argparse.Namespace) -> np.ndarray:
     if args.frequencies:
         return np.array(_float_list(args.frequencies, "frequencies"))
-    if not (args.f_min > 0 and args.f_max > args.f_min and math.isfinite(args.f_max)):
-        raise ModelError(
-            f"need 0 < --f-min < --f-max, got {args.f_min!r} and {args.f_max!r}", field="f_min", value=args.f_min
-        )
-    if args.points < 1:
-        raise ModelError(f"--points must be at least 1, got {args.points!r}", field="points", value=args.points)
-    return np.linspace(args.f_min, args.f_max, args.points)
+    try:
+        return linear_frequencies(args.f_min, args.f_max, args.points)
+    except ModelError as error:
+        flag = {"f_min_hz": "--f-min", "f_max_hz": "--f-max", "n_points": "--points"}.get(error.field or "", "")
+        raise ModelError(f"{flag}: {error}", field=error.field, value=error.value) from None
 
 
 def _local_peaks(values: np.ndarray, count: int = 3) -> list[int]:
@@ -175,7 +174,7 @@ def _write_sweep_csv(result: ForcedResponse, outputs: Sequence[str], stream: Tex
 
 def _cmd_sweep(args: argparse.Namespace, out: TextIO) -> None:
     system = _load_system(args)
-    outputs = _outputs(args.outputs, system, _default_outputs(system))
+    outputs = _outputs(args.outputs, system, default_outputs(system))
     frequencies = _sweep_frequencies(args)
     bar = _ProgressBar("sweep") if frequencies.size >= 20000 else None
     result = forced_response(system, frequencies, harmonics=args.harmonics, progress=bar)
@@ -215,7 +214,7 @@ def _cmd_static(args: argparse.Namespace, out: TextIO) -> None:
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> None:
     system = _load_system(args)
-    outputs = _outputs(args.outputs, system, _default_outputs(system))
+    outputs = _outputs(args.outputs, system, default_outputs(system))
     history = simulate(
         system,
         args.f_mesh,
@@ -241,6 +240,16 @@ def _cmd_demo(args: argparse.Namespace, out: TextIO) -> None:
         out.write(f"torque asymmetry e = {asymmetry:g}\n")
         result = forced_response(system.with_asymmetry(asymmetry), frequencies)
         out.write(sweep_summary(result, DEFAULT_OUTPUTS) + "\n\n")
+
+
+def _cmd_serve(args: argparse.Namespace, out: TextIO) -> None:
+    try:
+        from helidyn_app.server import serve
+    except ImportError as error:
+        raise ModelError(
+            f"the web service needs the 'web' extra (pip install 'helidyn[web]'): {error}", field="serve", value=None
+        ) from None
+    serve(args.host, args.port)
 
 
 # --------------------------------------------------------------------------- parser
@@ -295,6 +304,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--outputs", metavar="DOFS", help="comma-separated DOF names")
     p.add_argument("--json", action="store_true", help="JSON output (SI units)")
     p.set_defaults(run=_cmd_simulate)
+
+    p = commands.add_parser("serve", help="start the web app: REST API, docs, dashboard")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1, loopback only)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.set_defaults(run=_cmd_serve)
 
     p = commands.add_parser("demo", help="mode table and sweep summary of the reference stage")
     p.set_defaults(run=_cmd_demo)

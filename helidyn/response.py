@@ -36,10 +36,13 @@ if TYPE_CHECKING:
     from .system import GearSystem
 
 __all__ = [
+    "DEFAULT_OUTPUTS",
     "ForcedResponse",
     "StaticResponse",
     "TimeHistory",
+    "default_outputs",
     "forced_response",
+    "linear_frequencies",
     "static_response",
 ]
 
@@ -65,6 +68,31 @@ def as_frequencies(frequencies_hz: float | Sequence[float] | np.ndarray, name: s
         first = values[np.argmax(bad)]
         raise ModelError(f"{name} must be positive and finite, got {first!r}", field=name, value=float(first))
     return values
+
+
+#: Outputs shown by default: the output gear's axial, torsional, transverse and tilt DOFs.
+DEFAULT_OUTPUTS = ("z2", "u2", "y2", "wy2")
+
+
+def default_outputs(system: GearSystem) -> tuple[str, ...]:
+    """:data:`DEFAULT_OUTPUTS` when the system has them, else the first gear's six DOFs."""
+    if all(name in system.dof_names for name in DEFAULT_OUTPUTS):
+        return DEFAULT_OUTPUTS
+    return system.dof_names[:6]
+
+
+def linear_frequencies(f_min_hz: float, f_max_hz: float, n_points: int) -> np.ndarray:
+    """``n_points`` evenly spaced mesh frequencies from ``f_min_hz`` to ``f_max_hz``, validated."""
+    for name, value in (("f_min_hz", f_min_hz), ("f_max_hz", f_max_hz)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise ModelError(f"{name} must be a positive finite number, got {value!r}", field=name, value=value)
+    if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 1:
+        raise ModelError(f"n_points must be a positive integer, got {n_points!r}", field="n_points", value=n_points)
+    if n_points > 1 and not f_max_hz > f_min_hz:
+        raise ModelError(
+            f"f_max_hz must exceed f_min_hz ({f_min_hz!r}), got {f_max_hz!r}", field="f_max_hz", value=f_max_hz
+        )
+    return np.linspace(float(f_min_hz), float(f_max_hz), int(n_points))
 
 
 def dof_indices(system: GearSystem, outputs: Sequence[str] | None) -> list[int]:

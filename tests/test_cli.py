@@ -94,7 +94,7 @@ def test_sweep_summary_reports_suppression(capsys: pytest.CaptureFixture[str]) -
         (["modes", "--system", "/no/such/file.json"], "cannot read system file"),
         (["sweep", "--outputs", "q7"], "unknown DOF 'q7'"),
         (["sweep", "--asymmetry", "2"], "asymmetry must be in [0, 1]"),
-        (["sweep", "--f-min", "500", "--f-max", "100"], "--f-min"),
+        (["sweep", "--f-min", "500", "--f-max", "100"], "--f-max: f_max_hz must exceed f_min_hz"),
         (["sweep", "--frequencies", "100,abc"], "comma-separated numbers"),
         (["sweep", "--frequencies", "-5"], "positive"),
         (["modes", "--preset", "nope"], "unknown preset"),

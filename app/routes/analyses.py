@@ -1,0 +1,141 @@
+"""Analysis endpoints: parse, call helidyn in a worker thread, serialise."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.responses import JSONResponse
+
+import helidyn
+from helidyn import ModelError
+from helidyn.response import default_outputs, linear_frequencies
+
+from ..schemas import (
+    ErrorResponse,
+    ModesRequest,
+    ModesResponse,
+    StaticRequest,
+    StaticResponseModel,
+    SweepRequest,
+    SweepResponse,
+    SystemCheckResponse,
+    TimeHistoryRequest,
+    TimeHistoryResponse,
+)
+from .common import computer, settings, system_of
+
+router = APIRouter(prefix="/api", tags=["analyses"])
+
+ERRORS: dict[int | str, dict[str, Any]] = {
+    422: {"model": ErrorResponse, "description": "Invalid input; `loc` names the field."},
+    503: {"model": ErrorResponse, "description": "The computation exceeded the time limit."},
+}
+
+
+@router.post("/modes", response_model=ModesResponse, responses=ERRORS, summary="Natural frequencies and modes")
+async def modes(body: ModesRequest, request: Request) -> JSONResponse:
+    """Modal analysis of the mean-stiffness system: frequencies (Hz, ascending), mass-normalised shapes,
+    class A/B, kind (rigid/bearing/mesh) and energy fractions per mode."""
+
+    def work(progress: Any) -> dict[str, Any]:
+        return helidyn.modal_analysis(system_of(body)).to_dict()
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/sweep", response_model=SweepResponse, responses=ERRORS, summary="Harmonic-balance sweep")
+async def sweep(body: SweepRequest, request: Request) -> JSONResponse:
+    """RMS response (mean removed, m) of the chosen DOFs, dynamic factor, dynamic transmission error and
+    mesh-force RMS per mesh, over mesh frequencies: `frequencies_hz`, or `n_points` from `f_min_hz` to
+    `f_max_hz`."""
+    limits = settings(request)
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        if body.frequencies_hz is not None:
+            frequencies = body.frequencies_hz
+        else:
+            frequencies = linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points).tolist()
+        if len(frequencies) > limits.max_sweep_points:
+            raise ModelError(
+                f"at most {limits.max_sweep_points} frequencies per request, got {len(frequencies)}",
+                field="frequencies_hz",
+                value=len(frequencies),
+            )
+        outputs = body.outputs or list(default_outputs(system))
+        for name in outputs:
+            system.dof_index(name)
+        result = helidyn.forced_response(
+            system, frequencies, harmonics=body.harmonics, progress=progress, chunk_size=1024
+        )
+        return result.to_dict(outputs)
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post(
+    "/time-history", response_model=TimeHistoryResponse, responses=ERRORS, summary="Periodic steady state in time"
+)
+async def time_history(body: TimeHistoryRequest, request: Request) -> JSONResponse:
+    """DOF displacements, mesh deflections δ and mesh forces over `periods` mesh periods of the steady state,
+    by harmonic balance or by time integration (shooting)."""
+    limits = settings(request)
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        samples = body.periods * body.samples_per_period
+        if samples > limits.max_time_samples:
+            raise ModelError(
+                f"periods x samples_per_period must be at most {limits.max_time_samples}, got {samples}",
+                field="samples_per_period",
+                value=body.samples_per_period,
+            )
+        outputs = body.outputs or list(default_outputs(system))
+        for name in outputs:
+            system.dof_index(name)
+        if body.method == "shooting":
+            history = helidyn.simulate(
+                system,
+                body.f_mesh_hz,
+                periods=body.periods,
+                samples_per_period=body.samples_per_period,
+                progress=progress,
+            )
+        else:
+            response = helidyn.forced_response(system, [body.f_mesh_hz])
+            history = response.time_history(
+                body.f_mesh_hz, periods=body.periods, samples_per_period=body.samples_per_period
+            )
+        return history.to_dict(outputs)
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/static", response_model=StaticResponseModel, responses=ERRORS, summary="Static mesh forces")
+async def static(body: StaticRequest, request: Request) -> JSONResponse:
+    """Static deflections under the torques and the mean mesh stiffness; mesh forces along the line of action
+    (positive: compression) and the torque on every gear."""
+
+    def work(progress: Any) -> dict[str, Any]:
+        return helidyn.static_response(system_of(body)).to_dict()
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/system/check", response_model=SystemCheckResponse, responses=ERRORS, summary="Validate a system")
+async def check(body: StaticRequest, request: Request) -> JSONResponse:
+    """Validate a system (and asymmetry) without analysing it; answers its DOF names, meshes and torques."""
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        return {
+            "valid": True,
+            "dof_names": list(system.dof_names),
+            "mesh_names": list(system.mesh_names),
+            "input_gears": list(system.input_gears),
+            "torques_nm": system.torques_nm(),
+            "symmetric": system.assembly.symmetry_perm is not None,
+        }
+
+    return JSONResponse(await computer(request).run(work))
