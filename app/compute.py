@@ -13,15 +13,15 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
-from .errors import ComputeTimeout
+from .errors import ComputeTimeoutError
 
-__all__ = ["Cancelled", "Computer"]
+__all__ = ["AbandonedError", "Computer"]
 
 T = TypeVar("T")
 Progress = Callable[[int, int], None]
 
 
-class Cancelled(Exception):
+class AbandonedError(Exception):
     """Raised inside a computation whose request has given up."""
 
 
@@ -38,7 +38,7 @@ class Computer:
 
         def progress(_done: int, _total: int) -> None:
             if abandoned.is_set():
-                raise Cancelled
+                raise AbandonedError
 
         loop = asyncio.get_running_loop()
         future = loop.run_in_executor(self.executor, function, progress)
@@ -46,7 +46,7 @@ class Computer:
             return await asyncio.wait_for(future, timeout=self.time_limit_s)
         except TimeoutError:
             abandoned.set()
-            raise ComputeTimeout(self.time_limit_s) from None
+            raise ComputeTimeoutError(self.time_limit_s) from None
 
     def close(self) -> None:
         self.executor.shutdown(wait=False, cancel_futures=True)

@@ -14,10 +14,10 @@ from fastapi.responses import JSONResponse
 
 from helidyn import ConvergenceError, HelidynError, ModelError
 
-__all__ = ["ComputeTimeout", "field_to_loc", "install_handlers"]
+__all__ = ["ComputeTimeoutError", "field_to_loc", "install_handlers"]
 
 
-class ComputeTimeout(Exception):
+class ComputeTimeoutError(Exception):
     """A computation ran past the per-request time limit."""
 
     def __init__(self, limit_s: float) -> None:
@@ -67,6 +67,6 @@ def install_handlers(app: FastAPI) -> None:
         item = {"loc": ["body"], "msg": str(error), "type": "helidyn_error", "input": None}
         return JSONResponse(status_code=422, content={"detail": [item]})
 
-    @app.exception_handler(ComputeTimeout)
-    async def timeout(_: Request, error: ComputeTimeout) -> JSONResponse:
+    @app.exception_handler(ComputeTimeoutError)
+    async def timeout(_: Request, error: ComputeTimeoutError) -> JSONResponse:
         return JSONResponse(status_code=503, content={"detail": str(error)}, headers={"Retry-After": "5"})
