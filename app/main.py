@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import os
+import stat as stat_module
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
 
-from fastapi import FastAPI
+from fastapi import FastAPI, HTTPException
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.middleware.gzip import GZipMiddleware
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
 
 import helidyn
 
@@ -33,7 +37,24 @@ whose `detail[].loc` names the field, e.g. `["body", "system", "gears", 1, "mass
 
 def static_dir() -> Path:
     """The dashboard's files, inside the installed package."""
-    return Path(str(resources.files("helidyn_app") / "static"))
+    return Path(str(resources.files("helidyn_app.static")))
+
+
+class DashboardFiles(StaticFiles):
+    """The dashboard's web files; anything else in the folder (such as ``__init__.py``) is not served."""
+
+    SUFFIXES = (".html", ".js", ".css", ".svg", ".png", ".ico", ".json", ".map")
+
+    def lookup_path(self, path: str) -> tuple[str, os.stat_result | None]:
+        full, stat = super().lookup_path(path)
+        if stat is not None and stat_module.S_ISREG(stat.st_mode) and not full.endswith(self.SUFFIXES):
+            return "", None
+        return full, stat
+
+
+def plotly_js() -> Path:
+    """plotly.js as shipped inside the plotly package (no CDN is needed)."""
+    return Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -60,6 +81,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_handlers(app)
     app.include_router(meta.router)
     app.include_router(analyses.router)
+
+    @app.get("/vendor/plotly.min.js", include_in_schema=False)
+    async def plotly_script() -> FileResponse:
+        path = plotly_js()
+        if not path.is_file():
+            raise HTTPException(status_code=404, detail="plotly is not installed")
+        return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": "public, max-age=86400"})
+
+    # The dashboard: files of the installed package only (StaticFiles refuses paths outside it).
+    app.mount("/", DashboardFiles(directory=static_dir(), html=True), name="dashboard")
     app.add_middleware(GZipMiddleware, minimum_size=1024)
     if settings.cors_origins:
         app.add_middleware(

@@ -54,6 +54,8 @@ class GearModel(_Strict):
         description="Driving torque of an input gear, N·m (positive compresses its mesh). Must be 0 for "
         "driven gears: their torque is computed from the balance.",
     )
+    teeth: int | None = Field(None, description="Number of teeth, 3..1000 (geometry and mesh orders only).")
+    face_width_m: Number | None = Field(None, description="Face width, m (> 0; geometry only).")
 
 
 class MeshModel(_Strict):
@@ -77,6 +79,7 @@ class SystemModel(_Strict):
     name: str = Field("custom", max_length=64, description="A label.")
     helix_angle_deg: Number = Field(description="Helix angle β, degrees, 0 <= β < 60.", examples=[30.0])
     damping_ratio: Number = Field(0.02, description="Modal damping ratio ζ of every mode, 0 <= ζ < 1.")
+    pressure_angle_deg: Number = Field(20.0, description="Normal pressure angle α, degrees, 0 < α < 45 (geometry).")
     gears: list[GearModel] = Field(min_length=1, max_length=MAX_GEARS, description="The gears (unique names).")
     meshes: list[MeshModel] = Field(max_length=MAX_MESHES, description="The meshes, between existing gears.")
 

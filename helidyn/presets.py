@@ -22,6 +22,12 @@ REFERENCE_SUPPORT = SupportStiffness(
 )
 
 
+#: Geometry for drawing and mesh orders (the document gives none): normal module 3 mm at β = 30°,
+#: α = 20°, so that the base radius 75 mm holds 47 teeth; face width 40 mm.
+REFERENCE_TEETH = 47
+REFERENCE_FACE_WIDTH_M = 0.04
+
+
 def _table1_gear(name: str, torque_nm: float) -> Gear:
     return Gear(
         name=name,
@@ -31,6 +37,8 @@ def _table1_gear(name: str, torque_nm: float) -> Gear:
         base_radius_m=0.075,
         support_stiffness_n_per_m=REFERENCE_SUPPORT,
         torque_nm=torque_nm,
+        teeth=REFERENCE_TEETH,
+        face_width_m=REFERENCE_FACE_WIDTH_M,
     )
 
 

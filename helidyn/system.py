@@ -159,6 +159,11 @@ class Gear:
         Driving torque of an input gear (positive drives its mesh into
         compression).  Must be 0 for gears that are driven: their torque is
         computed from the balance (:meth:`GearSystem.torques_nm`).
+    teeth : int, optional
+        Number of teeth (3..1000); used for geometry and mesh-frequency orders,
+        not by the dynamics.
+    face_width_m : float, optional
+        Face width (> 0); geometry only.
     """
 
     name: str
@@ -168,9 +173,19 @@ class Gear:
     base_radius_m: float
     support_stiffness_n_per_m: SupportStiffness
     torque_nm: float = 0.0
+    teeth: int | None = None
+    face_width_m: float | None = None
 
     def __post_init__(self) -> None:
         _name(self.name, "name")
+        if self.teeth is not None and (
+            isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or not 3 <= self.teeth <= 1000
+        ):
+            raise ModelError(
+                f"teeth must be an integer from 3 to 1000, got {self.teeth!r}", field="teeth", value=self.teeth
+            )
+        if self.face_width_m is not None:
+            object.__setattr__(self, "face_width_m", _positive(self.face_width_m, "face_width_m"))
         for attribute in ("mass_kg", "polar_inertia_kg_m2", "diametral_inertia_kg_m2", "base_radius_m"):
             object.__setattr__(self, attribute, _positive(getattr(self, attribute), attribute))
         object.__setattr__(self, "torque_nm", _number(self.torque_nm, "torque_nm"))
@@ -197,6 +212,8 @@ class Gear:
             "base_radius_m": self.base_radius_m,
             "support_stiffness_n_per_m": self.support_stiffness_n_per_m.to_dict(),
             "torque_nm": self.torque_nm,
+            "teeth": self.teeth,
+            "face_width_m": self.face_width_m,
         }
 
     @classmethod
@@ -306,6 +323,7 @@ class GearSystem:
     meshes: tuple[Mesh, ...]
     damping_ratio: float = 0.02
     name: str = "custom"
+    pressure_angle_deg: float = 20.0
     _torques: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _rotation_sign: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _component: tuple[int, ...] = field(init=False, repr=False, compare=False)
@@ -327,6 +345,14 @@ class GearSystem:
                 value=self.damping_ratio,
             )
         object.__setattr__(self, "damping_ratio", damping)
+        pressure = _number(self.pressure_angle_deg, "pressure_angle_deg")
+        if not 0.0 < pressure < 45.0:
+            raise ModelError(
+                f"pressure_angle_deg must be in (0, 45), got {self.pressure_angle_deg!r}",
+                field="pressure_angle_deg",
+                value=self.pressure_angle_deg,
+            )
+        object.__setattr__(self, "pressure_angle_deg", pressure)
         if not isinstance(self.name, str) or not self.name:
             raise ModelError(f"name must be a non-empty string, got {self.name!r}", field="name", value=self.name)
         object.__setattr__(self, "gears", tuple(self.gears))
@@ -590,6 +616,7 @@ class GearSystem:
             "name": self.name,
             "helix_angle_deg": self.helix_angle_deg,
             "damping_ratio": self.damping_ratio,
+            "pressure_angle_deg": self.pressure_angle_deg,
             "gears": [gear.to_dict() for gear in self.gears],
             "meshes": [mesh.to_dict() for mesh in self.meshes],
         }
@@ -602,7 +629,7 @@ class GearSystem:
         """
         _check_keys(
             data,
-            ("name", "helix_angle_deg", "damping_ratio", "gears", "meshes"),
+            ("name", "helix_angle_deg", "damping_ratio", "pressure_angle_deg", "gears", "meshes"),
             ("helix_angle_deg", "gears", "meshes"),
             "system",
         )
@@ -623,7 +650,7 @@ class GearSystem:
                 meshes.append(Mesh.from_dict(item))
             except ModelError as error:
                 raise _with_prefix(error, f"meshes[{index}]") from None
-        extra = {key: data[key] for key in ("name", "damping_ratio") if key in data}
+        extra = {key: data[key] for key in ("name", "damping_ratio", "pressure_angle_deg") if key in data}
         return cls(helix_angle_deg=data["helix_angle_deg"], gears=tuple(gears), meshes=tuple(meshes), **extra)
 
     def to_json(self, indent: int | None = 2) -> str:
