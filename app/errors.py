@@ -7,9 +7,12 @@ list so that clients handle library and parsing errors alike.
 
 from __future__ import annotations
 
+import math
 import re
+from typing import Any
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from helidyn import ConvergenceError, HelidynError, ModelError
@@ -36,16 +39,35 @@ def field_to_loc(field: str | None) -> list[str | int]:
     return loc
 
 
-def _json_safe(value: object) -> object:
-    if isinstance(value, float) and value != value:  # NaN is not JSON
-        return None
+def _json_safe(value: object, depth: int = 0) -> Any:
+    """A JSON-encodable copy: non-finite floats become strings, unknown objects their repr."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
-    return repr(value)
+    if depth < 4 and isinstance(value, (list, tuple)):
+        return [_json_safe(item, depth + 1) for item in value[:20]]
+    if depth < 4 and isinstance(value, dict):
+        return {str(k): _json_safe(v, depth + 1) for k, v in list(value.items())[:20]}
+    return repr(value)[:200]
 
 
 def install_handlers(app: FastAPI) -> None:
     """Map helidyn's exception family (and time-outs) to JSON answers."""
+
+    @app.exception_handler(RequestValidationError)
+    async def request_error(_: Request, error: RequestValidationError) -> JSONResponse:
+        # FastAPI's own handler would echo NaN inputs back and fail to encode them.
+        items = [
+            {
+                "loc": list(e.get("loc", ())),
+                "msg": e.get("msg", ""),
+                "type": e.get("type", ""),
+                "input": _json_safe(e.get("input")),
+            }
+            for e in error.errors()
+        ]
+        return JSONResponse(status_code=422, content={"detail": items})
 
     @app.exception_handler(ModelError)
     async def model_error(_: Request, error: ModelError) -> JSONResponse:
