@@ -29,8 +29,18 @@ class Computer:
     """A thread pool with a per-call time limit."""
 
     def __init__(self, workers: int, time_limit_s: float) -> None:
-        self.executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="helidyn-compute")
+        self.workers = workers
         self.time_limit_s = time_limit_s
+        self._executor: ThreadPoolExecutor | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def executor(self) -> ThreadPoolExecutor:
+        """The pool, created on first use (and again after :meth:`close`)."""
+        with self._lock:
+            if self._executor is None:
+                self._executor = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="helidyn-compute")
+            return self._executor
 
     async def run(self, function: Callable[[Progress], T]) -> T:
         """Run ``function(progress)`` in a worker; ``progress`` raises once the call is abandoned."""
@@ -49,4 +59,7 @@ class Computer:
             raise ComputeTimeoutError(self.time_limit_s) from None
 
     def close(self) -> None:
-        self.executor.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            executor, self._executor = self._executor, None
+        if executor is not None:
+            executor.shutdown(wait=False, cancel_futures=True)

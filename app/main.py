@@ -9,11 +9,12 @@ from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
 
-from fastapi import FastAPI, HTTPException
+from fastapi import FastAPI, HTTPException, Request, Response
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.middleware.gzip import GZipMiddleware
-from fastapi.responses import FileResponse
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.routing import Match
 
 import helidyn
 
@@ -52,6 +53,22 @@ class DashboardFiles(StaticFiles):
         return full, stat
 
 
+def _api_fallback(app: FastAPI, path: str) -> Response:
+    """GET/HEAD on an API path: 405 with the allowed methods if the path exists, else 404."""
+    allowed = []
+    for method in ("GET", "POST", "PUT", "PATCH", "DELETE"):
+        scope = {"type": "http", "path": path, "method": method, "root_path": ""}
+        for route in app.router.routes:
+            if getattr(route, "path", None) == "/{path:path}":
+                continue
+            if route.matches(scope)[0] == Match.FULL:
+                allowed.append(method)
+                break
+    if allowed:
+        return JSONResponse({"detail": "Method Not Allowed"}, status_code=405, headers={"Allow": ", ".join(allowed)})
+    return JSONResponse({"detail": "Not Found"}, status_code=404)
+
+
 def plotly_js() -> Path:
     """plotly.js as shipped inside the plotly package (no CDN is needed)."""
     return Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
@@ -63,7 +80,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        app.state.computer = Computer(settings.workers, settings.time_limit_s)
         try:
             yield
         finally:
@@ -78,6 +94,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         redoc_url=None,
     )
     app.state.settings = settings
+    # Created here, not in the lifespan, so that the app also works where no lifespan runs.
+    app.state.computer = Computer(settings.workers, settings.time_limit_s)
     install_handlers(app)
     app.include_router(meta.router)
     app.include_router(analyses.router)
@@ -90,7 +108,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": "public, max-age=86400"})
 
     # The dashboard: files of the installed package only (StaticFiles refuses paths outside it).
-    app.mount("/", DashboardFiles(directory=static_dir(), html=True), name="dashboard")
+    # A GET route rather than a mount at "/", so that a wrong method on an API path still
+    # gets the API's 405 and Allow header.  Keep it the last route: it matches every path.
+    files = DashboardFiles(directory=static_dir(), html=True)
+
+    @app.api_route("/{path:path}", methods=["GET", "HEAD"], include_in_schema=False)
+    async def dashboard(path: str, request: Request) -> Response:
+        if path.startswith("api/"):
+            return _api_fallback(app, "/" + path)
+        return await files.get_response(path, request.scope)
+
     app.add_middleware(GZipMiddleware, minimum_size=1024)
     if settings.cors_origins:
         app.add_middleware(

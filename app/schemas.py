@@ -23,7 +23,7 @@ Number = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 # ----------------------------------------------------------------------------- the system
@@ -74,7 +74,9 @@ class MeshModel(_Strict):
 class SystemModel(_Strict):
     """A gear stage in SI units (the same JSON as the CLI and saved files)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, json_schema_extra={"examples": [REFERENCE]})
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, strict=True, json_schema_extra={"examples": [REFERENCE]}
+    )
 
     name: str = Field("custom", max_length=64, description="A label.")
     helix_angle_deg: Number = Field(description="Helix angle β, degrees, 0 <= β < 60.", examples=[30.0])

@@ -35,6 +35,8 @@ class Settings:
     max_sweep_points: int = 20_000
     max_harmonics: int = 32
     max_time_samples: int = 200_000
+    #: Time integration (shooting) may span at most this many periods of the highest mode.
+    max_shooting_cycles: int = 20_000
     workers: int = field(default_factory=lambda: max(2, os.cpu_count() or 2))
 
     @classmethod

@@ -28,6 +28,8 @@ from .common import computer, settings, system_of
 router = APIRouter(prefix="/api", tags=["analyses"])
 
 ERRORS: dict[int | str, dict[str, Any]] = {
+    400: {"model": ErrorResponse, "description": "The body could not be read as JSON."},
+    413: {"model": ErrorResponse, "description": "The body exceeds the size limit (1 MB by default)."},
     422: {"model": ErrorResponse, "description": "Invalid input; `loc` names the field."},
     503: {"model": ErrorResponse, "description": "The computation exceeded the time limit."},
 }
@@ -95,6 +97,16 @@ async def time_history(body: TimeHistoryRequest, request: Request) -> JSONRespon
         for name in outputs:
             system.dof_index(name)
         if body.method == "shooting":
+            top_hz = float(helidyn.modal_analysis(system).frequencies_hz[-1])
+            cycles = top_hz / body.f_mesh_hz * body.periods
+            if cycles > limits.max_shooting_cycles:
+                raise ModelError(
+                    f"time integration over {body.periods} period(s) at {body.f_mesh_hz:g} Hz spans {cycles:.0f} "
+                    f"cycles of the highest mode ({top_hz:.0f} Hz), more than {limits.max_shooting_cycles}; "
+                    "raise f_mesh_hz or use method 'harmonic-balance'",
+                    field="f_mesh_hz",
+                    value=body.f_mesh_hz,
+                )
             history = helidyn.simulate(
                 system,
                 body.f_mesh_hz,

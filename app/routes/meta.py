@@ -8,7 +8,7 @@ from fastapi import APIRouter, HTTPException
 
 import helidyn
 
-from ..schemas import Health, PresetInfo, SystemModel
+from ..schemas import ErrorResponse, Health, PresetInfo, SystemModel
 
 router = APIRouter(prefix="/api", tags=["meta"])
 
@@ -28,7 +28,12 @@ async def presets() -> list[dict[str, Any]]:
     return out
 
 
-@router.get("/presets/{name}", response_model=SystemModel, summary="One preset's system JSON")
+@router.get(
+    "/presets/{name}",
+    response_model=SystemModel,
+    responses={404: {"model": ErrorResponse, "description": "No preset of that name."}},
+    summary="One preset's system JSON",
+)
 async def preset(name: str) -> dict[str, Any]:
     if name not in helidyn.PRESETS:
         raise HTTPException(
