@@ -1,0 +1,56 @@
+"""A real server on 127.0.0.1 (port 0): health, modes, a sweep, concurrency, shutdown."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import socket
+import time
+
+import httpx
+import numpy as np
+
+import helidyn
+from helidyn_app import Settings
+from tests.live_server import live_server
+
+
+def test_live_server_round_trip() -> None:
+    with live_server(Settings()) as url:
+        assert url.startswith("http://127.0.0.1:")
+        with httpx.Client(base_url=url, timeout=30.0) as http:
+            assert http.get("/api/health").json()["status"] == "ok"
+            modes = http.post("/api/modes", json={}).json()
+            assert len(modes["frequencies_hz"]) == 18
+            sweep = http.post("/api/sweep", json={"asymmetry": 0.1, "frequencies_hz": [612.0, 2160.0]})
+            assert sweep.status_code == 200
+            direct = helidyn.forced_response(helidyn.reference_stage().with_asymmetry(0.1), [612.0, 2160.0])
+            np.testing.assert_array_equal(sweep.json()["rms_m"]["y2"], direct.rms("y2"))
+            page = http.get("/")
+            assert page.status_code == 200 and "<html" in page.text.lower()
+        port = int(url.rsplit(":", 1)[1])
+    # After shutdown nothing listens on that port any more.
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        with socket.socket() as probe:
+            if probe.connect_ex(("127.0.0.1", port)) != 0:
+                break
+        time.sleep(0.1)
+    else:
+        raise AssertionError("the server still accepts connections after shutdown")
+
+
+def test_slow_request_does_not_block_others() -> None:
+    """While one long computation runs in a worker thread, health answers at once."""
+    with live_server(Settings()) as url, httpx.Client(base_url=url, timeout=60.0) as http:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+            slow = pool.submit(
+                http.post, "/api/time-history", json={"f_mesh_hz": 10.0, "method": "shooting", "periods": 1}
+            )
+            time.sleep(0.2)
+            started = time.monotonic()
+            for _ in range(5):
+                assert http.get("/api/health").status_code == 200
+            fast_elapsed = time.monotonic() - started
+            assert not slow.done()  # the health checks really overlapped the computation
+            assert slow.result(timeout=60).status_code == 200
+        assert fast_elapsed < 1.0, fast_elapsed
