@@ -620,7 +620,8 @@ def _series_maximum(coefficients: np.ndarray) -> np.ndarray:
     n_h = coefficients.shape[1]
     n_samples = max(64, 8 * n_h)
     phase = 2 * math.pi * np.arange(n_samples) / n_samples
-    values = _eval_series(coefficients, phase)  # (n_f, n_s, k)
+    # Uniform samples of the series are an inverse real FFT of its coefficients.
+    values = n_samples * np.fft.irfft(coefficients, n=n_samples, axis=1)  # (n_f, n_s, k)
     best = np.argmax(values, axis=1)  # (n_f, k)
     phi = phase[best]
     h = np.arange(n_h)
