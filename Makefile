@@ -6,7 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 PIP_FLAGS ?= --disable-pip-version-check --quiet
 
-.PHONY: run test lint typecheck pytest bench validation-doc clean
+.PHONY: run demo test lint typecheck pytest bench load validation-doc clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,10 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 	touch $@ $(VENV)/.installed-web
 
 run: $(VENV)/.installed-web
+	@echo "helidyn: dashboard at http://127.0.0.1:8000/ , API docs at http://127.0.0.1:8000/docs (Ctrl-C stops)"
+	$(BIN)/helidyn serve
+
+demo: $(VENV)/.installed-web
 	$(BIN)/helidyn demo
 
 lint: $(VENV)/.installed-test
@@ -38,6 +42,9 @@ test: lint typecheck pytest
 bench: $(VENV)/.installed-test
 	$(BIN)/python bench/modes.py
 	$(BIN)/python bench/sweep.py
+
+load: $(VENV)/.installed-test
+	$(BIN)/python bench/load.py
 
 validation-doc: $(VENV)/.installed-test
 	$(BIN)/python docs/make_validation.py
