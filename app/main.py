@@ -18,6 +18,7 @@ from starlette.routing import Match
 
 import helidyn
 
+from . import viewer
 from .compute import Computer
 from .errors import install_handlers
 from .middleware import BodySizeLimit
@@ -80,9 +81,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        viewer.start(app, settings.viewer)  # viser in its own thread (if switched on)
         try:
             yield
         finally:
+            viewer.stop(app)
             app.state.computer.close()
 
     app = FastAPI(
@@ -99,6 +102,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_handlers(app)
     app.include_router(meta.router)
     app.include_router(analyses.router)
+    viewer.install(app)  # /viewer/, its websocket, /api/viewer/state
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
     async def plotly_script() -> FileResponse:

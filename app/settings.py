@@ -25,7 +25,9 @@ class Settings:
     Environment variables: ``HELIDYN_API_TOKEN`` (require ``Authorization: Bearer``
     on endpoints that create or delete), ``HELIDYN_CORS_ORIGINS`` (comma-separated;
     CORS is off when empty), ``HELIDYN_TIME_LIMIT_S``, ``HELIDYN_MAX_BODY_BYTES``,
-    ``HELIDYN_WORKERS`` (threads for computations).
+    ``HELIDYN_WORKERS`` (threads for computations), ``HELIDYN_VIEWER`` (``0`` switches the 3D
+    viewer off; on by default when read from the environment, off in a bare ``Settings()`` so that
+    tests do not start viser unless they ask for it).
     """
 
     api_token: str | None = None
@@ -38,6 +40,7 @@ class Settings:
     #: Time integration (shooting) may span at most this many periods of the highest mode.
     max_shooting_cycles: int = 20_000
     workers: int = field(default_factory=lambda: max(2, os.cpu_count() or 2))
+    viewer: bool = False
 
     @classmethod
     def from_env(cls) -> Settings:
@@ -49,4 +52,5 @@ class Settings:
             time_limit_s=_float("HELIDYN_TIME_LIMIT_S", 30.0),
             max_body_bytes=_int("HELIDYN_MAX_BODY_BYTES", 1_048_576),
             workers=_int("HELIDYN_WORKERS", max(2, os.cpu_count() or 2)),
+            viewer=os.environ.get("HELIDYN_VIEWER", "1").strip().lower() not in ("0", "false", "no", "off"),
         )
