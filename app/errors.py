@@ -14,10 +14,12 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from helidyn import ConvergenceError, HelidynError, ModelError
 
-__all__ = ["ComputeTimeoutError", "field_to_loc", "install_handlers"]
+__all__ = ["ComputeTimeoutError", "allowed_methods", "field_to_loc", "install_handlers", "method_not_allowed"]
 
 
 class ComputeTimeoutError(Exception):
@@ -52,8 +54,37 @@ def _json_safe(value: object, depth: int = 0) -> Any:
     return repr(value)[:200]
 
 
+def allowed_methods(app: FastAPI, path: str) -> list[str]:
+    """The methods that some route of ``app`` accepts at ``path`` (the catch-all dashboard excluded)."""
+    allowed = []
+    for method in ("GET", "POST", "PUT", "PATCH", "DELETE"):
+        scope = {"type": "http", "path": path, "method": method, "root_path": ""}
+        for route in app.router.routes:
+            if getattr(route, "path", None) == "/{path:path}":
+                continue
+            if route.matches(scope)[0] == Match.FULL:
+                allowed.append(method)
+                break
+    return allowed
+
+
+def method_not_allowed(app: FastAPI, path: str) -> JSONResponse:
+    """405 with every method the path accepts (or 404 if it accepts none)."""
+    allowed = allowed_methods(app, path)
+    if not allowed:
+        return JSONResponse({"detail": "Not Found"}, status_code=404)
+    return JSONResponse({"detail": "Method Not Allowed"}, status_code=405, headers={"Allow": ", ".join(allowed)})
+
+
 def install_handlers(app: FastAPI) -> None:
     """Map helidyn's exception family (and time-outs) to JSON answers."""
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, error: StarletteHTTPException) -> JSONResponse:
+        # Starlette's 405 names only the first matching route's methods; name them all.
+        if error.status_code == 405:
+            return method_not_allowed(app, request.url.path)
+        return JSONResponse({"detail": error.detail}, status_code=error.status_code, headers=error.headers)
 
     @app.exception_handler(RequestValidationError)
     async def request_error(_: Request, error: RequestValidationError) -> JSONResponse:

@@ -136,6 +136,22 @@ class TimeHistoryRequest(AnalysisRequest):
     )
 
 
+class StabilityRequest(AnalysisRequest):
+    """Floquet stability map: spectral radius of the monodromy matrix over mesh frequency × ka/km."""
+
+    f_min_hz: Number = Field(100.0, description="Lowest mesh frequency, Hz (> 0).")
+    f_max_hz: Number = Field(10000.0, description="Highest mesh frequency, Hz (> f_min_hz).")
+    n_points: int = Field(200, ge=1, le=2000, description="Number of frequencies, 1..2000.")
+    frequencies_hz: list[Number] | None = Field(None, max_length=2000, description="Explicit mesh frequencies, Hz.")
+    ka_ratios: list[Number] = Field(
+        default_factory=lambda: [0.025, 0.1, 0.2, 0.3],
+        min_length=1,
+        max_length=200,
+        description="Values of ka/km in [0, 1]; ka = ratio × km on every mesh.",
+    )
+    steps_per_period: int = Field(32, ge=16, le=1024, description="Least integration steps per mesh period.")
+
+
 # ----------------------------------------------------------------------------- responses
 class Health(BaseModel):
     status: Literal["ok"]
@@ -188,6 +204,28 @@ class TimeHistoryResponse(BaseModel):
     displacement_m: dict[str, list[float]]
     mesh_deflection_m: dict[str, list[float]] = Field(description="δ = Vᵀ X − e(t) per mesh, m.")
     mesh_force_n: dict[str, list[float]] = Field(description="k(t)·δ per mesh, N (positive: compression).")
+
+
+class TongueModel(BaseModel):
+    ka_over_km: float
+    f_low_hz: float
+    f_high_hz: float
+    max_spectral_radius: float
+    origin: str = Field(description="Nearest candidate: 2·fi (principal), fi+fj (combination), /k for sub-harmonics.")
+    origin_frequency_hz: float
+
+
+class CandidateModel(BaseModel):
+    origin: str
+    frequency_hz: float
+
+
+class StabilityResponse(BaseModel):
+    frequency_hz: list[float]
+    ka_over_km: list[float]
+    spectral_radius: list[list[float]] = Field(description="One row per ka/km; > 1 means parametrically unstable.")
+    tongues: list[TongueModel]
+    candidates: list[CandidateModel]
 
 
 class StaticResponseModel(BaseModel):

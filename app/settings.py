@@ -39,6 +39,7 @@ class Settings:
     max_time_samples: int = 200_000
     #: Time integration (shooting) may span at most this many periods of the highest mode.
     max_shooting_cycles: int = 20_000
+    max_stability_cells: int = 40_000
     workers: int = field(default_factory=lambda: max(2, os.cpu_count() or 2))
     viewer: bool = False
 

@@ -5,6 +5,7 @@ from .modal import ModalResult, modal_analysis
 from .presets import PRESETS, four_pinion_stage, preset, reference_stage, three_pinion_stage
 from .response import ForcedResponse, StaticResponse, TimeHistory, forced_response, static_response
 from .simulate import simulate
+from .stability import StabilityMap, floquet_stability
 from .system import COORDINATES, Gear, GearSystem, Mesh, SupportStiffness
 
 __version__ = "0.1.0"
@@ -20,10 +21,12 @@ __all__ = [
     "Mesh",
     "ModalResult",
     "ModelError",
+    "StabilityMap",
     "StaticResponse",
     "SupportStiffness",
     "TimeHistory",
     "__version__",
+    "floquet_stability",
     "forced_response",
     "four_pinion_stage",
     "modal_analysis",

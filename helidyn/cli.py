@@ -33,6 +33,7 @@ from .response import (
     static_response,
 )
 from .simulate import simulate
+from .stability import floquet_stability
 from .system import GearSystem
 
 __all__ = ["main"]
@@ -231,6 +232,32 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> None:
         out.write(f"{name:>5}: RMS {history.rms(name) * _UM:.6g} µm\n")
 
 
+def _cmd_stability(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    frequencies = _sweep_frequencies(args)
+    ratios = _float_list(args.ka_ratios, "ka-ratios")
+    result = floquet_stability(system, frequencies, ratios, steps_per_period=args.steps)
+    if args.json:
+        data = result.to_dict()
+        _print_json({key: data[key] for key in ("frequency_hz", "ka_over_km", "spectral_radius", "tongues")}, out)
+        return
+    f = result.frequency_hz
+    out.write(f"Floquet stability, {f.size} mesh frequencies {f.min():g}-{f.max():g} Hz\n")
+    for row, ratio in enumerate(result.ka_over_km):
+        worst = int(np.argmax(result.spectral_radius[row]))
+        out.write(
+            f"ka/km = {ratio:g}: max spectral radius {result.spectral_radius[row, worst]:.6f} at {f[worst]:.1f} Hz\n"
+        )
+    tongues = result.tongues()
+    if not tongues:
+        out.write("stable everywhere on this grid\n")
+    for tongue in tongues:
+        out.write(
+            f"  unstable at ka/km = {tongue.ka_over_km:g}: {tongue.f_low_hz:.1f}-{tongue.f_high_hz:.1f} Hz, "
+            f"ρ <= {tongue.max_spectral_radius:.4f}, near {tongue.origin} = {tongue.origin_frequency_hz:.1f} Hz\n"
+        )
+
+
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> None:
     system = preset("reference")
     out.write(f"helidyn {__version__}: the reference stage (seed document, Table 1)\n\n")
@@ -304,6 +331,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--outputs", metavar="DOFS", help="comma-separated DOF names")
     p.add_argument("--json", action="store_true", help="JSON output (SI units)")
     p.set_defaults(run=_cmd_simulate)
+
+    p = commands.add_parser("stability", help="Floquet stability map over mesh frequency and ka/km")
+    _add_system_arguments(p)
+    p.add_argument("--f-min", type=float, default=100.0, help="lowest mesh frequency, Hz (default 100)")
+    p.add_argument("--f-max", type=float, default=10000.0, help="highest mesh frequency, Hz (default 10000)")
+    p.add_argument("--points", type=int, default=400, help="number of frequencies (default 400)")
+    p.add_argument("--frequencies", metavar="F1,F2,...", help="explicit mesh frequencies, Hz")
+    p.add_argument("--ka-ratios", required=True, metavar="R1,R2,...", help="values of ka/km in [0, 1]")
+    p.add_argument("--steps", type=int, default=32, help="least integration steps per period (default 32)")
+    p.add_argument("--json", action="store_true", help="JSON output")
+    p.set_defaults(run=_cmd_stability)
 
     p = commands.add_parser("serve", help="start the web app: REST API, docs, dashboard")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1, loopback only)")

@@ -9,12 +9,14 @@ from fastapi.responses import JSONResponse
 
 import helidyn
 from helidyn import ModelError
-from helidyn.response import default_outputs, linear_frequencies
+from helidyn.response import as_frequencies, default_outputs, linear_frequencies
 
 from ..schemas import (
     ErrorResponse,
     ModesRequest,
     ModesResponse,
+    StabilityRequest,
+    StabilityResponse,
     StaticRequest,
     StaticResponseModel,
     SweepRequest,
@@ -97,8 +99,9 @@ async def time_history(body: TimeHistoryRequest, request: Request) -> JSONRespon
         for name in outputs:
             system.dof_index(name)
         if body.method == "shooting":
+            f_mesh_hz = float(as_frequencies(body.f_mesh_hz, "f_mesh_hz")[0])
             top_hz = float(helidyn.modal_analysis(system).frequencies_hz[-1])
-            cycles = top_hz / body.f_mesh_hz * body.periods
+            cycles = top_hz / f_mesh_hz * body.periods
             if cycles > limits.max_shooting_cycles:
                 raise ModelError(
                     f"time integration over {body.periods} period(s) at {body.f_mesh_hz:g} Hz spans {cycles:.0f} "
@@ -120,6 +123,41 @@ async def time_history(body: TimeHistoryRequest, request: Request) -> JSONRespon
                 body.f_mesh_hz, periods=body.periods, samples_per_period=body.samples_per_period
             )
         return history.to_dict(outputs)
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/stability", response_model=StabilityResponse, responses=ERRORS, summary="Floquet stability map")
+async def stability(body: StabilityRequest, request: Request) -> JSONResponse:
+    """Spectral radius of the monodromy matrix over one mesh period, over the elastic modes, on a grid of
+    mesh frequencies × ka/km (ka = ratio × km on every mesh); > 1 means parametrically unstable.  Unstable
+    intervals come labelled by their likely origin (2·fi/k or (fi + fj)/k)."""
+    limits = settings(request)
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        if body.frequencies_hz is not None:
+            frequencies = as_frequencies(body.frequencies_hz).tolist()
+        else:
+            frequencies = linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points).tolist()
+        cells = len(frequencies) * len(body.ka_ratios)
+        if cells > limits.max_stability_cells:
+            raise ModelError(
+                f"at most {limits.max_stability_cells} grid cells (frequencies × ka_ratios) per request, got {cells}",
+                field="ka_ratios",
+                value=len(body.ka_ratios),
+            )
+        top_hz = float(helidyn.modal_analysis(system).frequencies_hz[-1])
+        cycles = top_hz / min(frequencies)
+        if cycles > limits.max_shooting_cycles / 20:
+            raise ModelError(
+                f"the lowest mesh frequency {min(frequencies):g} Hz needs {cycles:.0f} cycles of the highest mode "
+                f"({top_hz:.0f} Hz) per period; raise it",
+                field="frequencies_hz" if body.frequencies_hz is not None else "f_min_hz",
+                value=min(frequencies),
+            )
+        result = helidyn.floquet_stability(system, frequencies, body.ka_ratios, steps_per_period=body.steps_per_period)
+        return result.to_dict()
 
     return JSONResponse(await computer(request).run(work))
 
