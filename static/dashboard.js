@@ -1,0 +1,1382 @@
+/* helidyn dashboard: plain JavaScript over the REST API (no build step, no external URLs).
+ *
+ * Data flow: a loaded system (SI, the API's system schema) plus the control values give the
+ * "current system"; every analysis is a POST with {system, asymmetry}.  Live analyses (sweep +
+ * modes, time history) run through a channel that keeps at most one request in flight and
+ * coalesces inputs that arrive meanwhile into one follow-up request (latest wins); answers carry
+ * a sequence number and an older answer never replaces a newer one.  window.helidyn is a small
+ * hook for tests and benchmarks (render counters and input-to-plot latencies).
+ */
+(() => {
+  'use strict';
+
+  // ------------------------------------------------------------------ constants
+  const UM = 1e6; // m -> µm
+  const N_PER_UM = 1e6; // N/µm -> N/m
+  const COORDS = ['x', 'y', 'z', 'wx', 'wy', 'u'];
+  const DIRS = ['x', 'y', 'z', 'wx', 'wy'];
+  const DEFAULT_OUTPUTS = ['z2', 'u2', 'y2', 'wy2'];
+  const E_GRID = Array.from({ length: 11 }, (_, i) => i / 20); // 0, 0.05, ..., 0.5
+  const PEAK_COARSE_MAX = 500; // points of each coarse sweep of the peak-vs-e study
+  const PEAK_REFINE = 21; // points across +-1 grid step around each of the 3 largest maxima
+  const REQUEST_TIMEOUT_MS = 30000;
+  const LOG_STEPS = 240;
+  const PALETTE = ['#0f766e', '#7c3aed', '#e8590c', '#334155', '#c2255c', '#2f9e44', '#1098ad', '#a16207', '#5f3dc4', '#868e96'];
+  const TYPE_COLOR = { A: '#d92d20', B: '#1d5fd6', null: '#98a2b3' };
+  const FONT_FAMILY = 'system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", "Noto Sans", "Liberation Sans", Arial, sans-serif';
+
+  /** The slider + number controls. `key` is the parameter, `id` the range input's element id. */
+  const SLIDERS = [
+    { key: 'asymmetry', id: 'asymmetry', group: 'load', label: 'Torque asymmetry', sym: 'e', unit: '–', min: 0, max: 0.5, step: 0.01 },
+    { key: 'torque', id: 'input-torque', group: 'load', label: 'Input torque', sym: 'T', unit: 'N·m', min: 0, max: 3000, step: 10 },
+    { key: 'helix', id: 'helix-angle', group: 'mesh', label: 'Helix angle', sym: 'β', unit: '°', min: 0, max: 45, step: 0.5 },
+    { key: 'km', id: 'mesh-stiffness', group: 'mesh', label: 'Mean mesh stiffness', sym: 'k<sub>m</sub>', unit: 'N/µm', min: 20, max: 2000, log: true },
+    { key: 'kaRatio', id: 'ka-ratio', group: 'mesh', label: 'Stiffness variation', sym: 'k<sub>a</sub>/k<sub>m</sub>', unit: '–', min: 0, max: 0.5, step: 0.005 },
+    { key: 'te', id: 'te-amplitude', group: 'mesh', label: 'Transmission error', sym: 'E', unit: 'µm', min: 0, max: 5, step: 0.05 },
+    { key: 'supportScale', id: 'bearing-scale', group: 'support', label: 'Bearing stiffness scale', sym: '', unit: '×', min: 0.1, max: 10, log: true },
+    { key: 'zeta', id: 'damping-ratio', group: 'damping', label: 'Damping ratio', sym: 'ζ', unit: '–', min: 0.002, max: 0.2, log: true },
+  ];
+
+  /** Error keys -> element id of the control (its error element is `${id}-error`). */
+  const CONTROL_IDS = Object.fromEntries([
+    ...SLIDERS.map((s) => [s.key, s.id]),
+    ...DIRS.map((d) => ['dir-' + d, 'bearing-' + d]),
+    ['fMin', 'f-min'], ['fMax', 'f-max'], ['nPoints', 'n-points'], ['outputs', 'outputs'], ['thF', 'th-frequency'],
+  ]);
+
+  // ------------------------------------------------------------------ state
+  const state = {
+    base: null, // the loaded system (SI); the controls edit a copy of it
+    baseLabel: '',
+    refs: null, // reference values of the loaded system that the controls are relative to
+    params: {}, // control values in display units
+    dirs: {}, // per-direction base bearing stiffness, N/µm
+    outputs: DEFAULT_OUTPUTS.slice(),
+    colors: new Map(),
+    sweepCfg: { fMin: 10, fMax: 5000, n: 500, yLog: false },
+    th: { f: 2160, output: 'wy2' },
+    peakOutput: 'wy2',
+    modes: null, modesKey: null,
+    sweep: null, sweepBody: null,
+    history: null,
+    peak: null,
+    selectedMode: null,
+    viewer: { available: false, view: null, ctrl: null, timer: 0 },
+    errors: new Map(), // source -> [{key, msg}]
+  };
+
+  const hook = {
+    renderCount: 0, // renders of the sweep plot
+    lastRenderMs: null, // input event -> sweep plot updated and painted, ms (latest input in that render)
+    lastRenderFromFirstMs: null, // the same from the first input coalesced into that render
+    lastPhases: null, // where that time went: queue, api, wait, draw, paint (ms)
+    latencies: [],
+    renders: { modes: 0, time: 0, peak: 0, df: 0 },
+    cacheHits: 0, // sweep answers served from the page's cache (an earlier identical request)
+    lastSweep: null, // the API's answer shown in the sweep plot
+    lastSweepRequest: null, // the body that produced it
+    lastInputAt: null,
+    renderLog: [], // {seq, asymmetry} of each sweep draw, in order (the last 200)
+    viewer: null, // true/false once GET /viewer/ has answered
+    ready: false,
+    inFlight: () => channels.reduce((n, c) => n + (c.busy ? 1 : 0), 0) + (peakJob.busy ? 1 : 0),
+    currentSystem: () => currentSystem(false),
+    errors: () => Object.fromEntries([...state.errors].map(([k, v]) => [k, v.slice()])),
+  };
+  window.helidyn = hook;
+
+  // ------------------------------------------------------------------ helpers
+  const $ = (sel) => document.querySelector(sel);
+  function el(tag, attrs = {}, html) {
+    const node = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs)) {
+      if (v === false || v == null) continue;
+      if (k === 'class') node.className = v;
+      else node.setAttribute(k, v === true ? '' : v);
+    }
+    if (html != null) node.innerHTML = html;
+    return node;
+  }
+  const esc = (s) => String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
+  const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
+  const sig = (v, n = 4) => (Number.isFinite(v) ? String(Number(v.toPrecision(n))) : '–');
+  const inputText = (v) => (Number.isFinite(v) ? String(Number(v.toPrecision(7))) : '');
+  const fixed = (v, d) => (Number.isFinite(v) ? v.toFixed(d) : '–');
+  const twoInputs = () => state.base != null && inputGears(state.base).length === 2;
+  const plotlyReady = new Promise((resolve) => {
+    if (window.Plotly) resolve();
+    else document.addEventListener('DOMContentLoaded', resolve, { once: true }); // deferred scripts run first
+  });
+  const nextPaint = () => new Promise((resolve) => requestAnimationFrame(() => setTimeout(resolve, 0)));
+  const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+  class ApiError extends Error {
+    constructor(status, data, text) {
+      const detail = data && data.detail;
+      super(Array.isArray(detail) ? detail.map((d) => d.msg).join('; ') : String(detail || text || 'HTTP ' + status));
+      this.status = status;
+      this.items = Array.isArray(detail) ? detail : [];
+    }
+  }
+
+  /** fetch JSON with a time limit; `signal` aborts it.  Non-2xx answers throw ApiError. */
+  async function api(path, body, signal) {
+    const ctrl = new AbortController();
+    const timer = setTimeout(() => ctrl.abort(), REQUEST_TIMEOUT_MS);
+    const onAbort = () => ctrl.abort();
+    if (signal) {
+      if (signal.aborted) ctrl.abort();
+      signal.addEventListener('abort', onAbort, { once: true });
+    }
+    try {
+      const init = { signal: ctrl.signal };
+      if (body !== undefined) {
+        init.method = 'POST';
+        init.headers = { 'Content-Type': 'application/json' };
+        init.body = JSON.stringify(body);
+      }
+      const res = await fetch(path, init);
+      const text = await res.text();
+      let data = null;
+      try { data = text ? JSON.parse(text) : null; } catch (_) { data = null; }
+      if (!res.ok) throw new ApiError(res.status, data, text);
+      return data;
+    } finally {
+      clearTimeout(timer);
+      if (signal) signal.removeEventListener('abort', onAbort);
+    }
+  }
+  const isAbort = (err) => err && (err.name === 'AbortError' || err.name === 'TimeoutError');
+
+  /** Sweep answers by request body (LRU): shared by the live sweep and the peak-vs-e study. */
+  const sweepCache = new Map();
+  const SWEEP_CACHE_MAX = 48;
+  function sweepRequest(system, asymmetry, cfg, outputs) {
+    const body = { system, f_min_hz: cfg.fMin, f_max_hz: cfg.fMax, n_points: cfg.n, outputs };
+    if (asymmetry != null) body.asymmetry = asymmetry;
+    return body;
+  }
+  async function cachedSweep(body, signal) {
+    const key = JSON.stringify(body);
+    if (sweepCache.has(key)) {
+      const hit = sweepCache.get(key);
+      sweepCache.delete(key);
+      sweepCache.set(key, hit);
+      hook.cacheHits += 1;
+      return hit;
+    }
+    const answer = await api('/api/sweep', body, signal);
+    sweepCache.set(key, answer);
+    if (sweepCache.size > SWEEP_CACHE_MAX) sweepCache.delete(sweepCache.keys().next().value);
+    return answer;
+  }
+
+  /** Draw panels that are off-screen only once they scroll into view. */
+  const onScreen = new Map();
+  const deferredDraws = new Map();
+  const observer = new IntersectionObserver((entries) => {
+    for (const entry of entries) {
+      onScreen.set(entry.target.id, entry.isIntersecting);
+      if (entry.isIntersecting && deferredDraws.has(entry.target.id)) {
+        const draw = deferredDraws.get(entry.target.id);
+        deferredDraws.delete(entry.target.id);
+        draw();
+      }
+    }
+  }, { rootMargin: '120px' });
+  function drawWhenVisible(panelId, draw) {
+    if (onScreen.get(panelId) === false) {
+      deferredDraws.set(panelId, draw);
+      return Promise.resolve();
+    }
+    deferredDraws.delete(panelId);
+    return draw();
+  }
+
+  function saveFile(name, text, type) {
+    const url = URL.createObjectURL(new Blob([text], { type }));
+    const a = el('a', { href: url, download: name });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 2000);
+  }
+
+  // ------------------------------------------------------------------ the system
+  function inputGears(system) {
+    const driven = new Set(system.meshes.map((m) => m.driven));
+    const seen = [];
+    for (const m of system.meshes) if (!driven.has(m.driver) && !seen.includes(m.driver)) seen.push(m.driver);
+    return seen;
+  }
+  const gearOf = (system, name) => system.gears.find((g) => g.name === name);
+  const dofNames = (system) => system.gears.flatMap((g) => COORDS.map((c) => c + g.name));
+
+  /** Take a system in: the controls show the first gear's / first mesh's values, relative edits. */
+  function adoptSystem(system, label) {
+    const base = structuredClone(system);
+    const notes = [];
+    const inputs = inputGears(base);
+    let asymmetry = 0;
+    if (inputs.length === 2) {
+      const g1 = gearOf(base, inputs[0]);
+      const g2 = gearOf(base, inputs[1]);
+      const ratio = g1.torque_nm !== 0 ? g2.torque_nm / g1.torque_nm : 1;
+      if (ratio >= 0 && ratio <= 1) asymmetry = Math.round((1 - ratio) * 1e10) / 1e10;
+      else notes.push(`input torques ${g1.torque_nm} and ${g2.torque_nm} N·m are not (1 − e)·T with e in [0, 1]: e = 0 is used`);
+      g2.torque_nm = g1.torque_nm; // the API applies e to the second input
+    }
+    const ref = base.gears[0];
+    const mesh = base.meshes[0];
+    const t1 = inputs.length ? gearOf(base, inputs[0]).torque_nm : 0;
+    state.base = base;
+    state.baseLabel = label;
+    state.refs = {
+      torque: t1,
+      support: { ...ref.support_stiffness_n_per_m },
+      km: mesh ? mesh.mean_stiffness_n_per_m : 2e8,
+      kaRatio: mesh ? (mesh.stiffness_amplitude_n_per_m || 0) / mesh.mean_stiffness_n_per_m : 0,
+      te: mesh ? mesh.te_amplitude_m || 0 : 0,
+    };
+    state.params = {
+      asymmetry,
+      torque: t1,
+      helix: base.helix_angle_deg,
+      km: state.refs.km / N_PER_UM,
+      kaRatio: Math.round(state.refs.kaRatio * 1e12) / 1e12,
+      te: state.refs.te * UM,
+      supportScale: 1,
+      zeta: base.damping_ratio ?? 0.02,
+    };
+    for (const d of DIRS) state.dirs[d] = state.refs.support[d] / N_PER_UM;
+    state.initial = { ...state.params, dirs: { ...state.dirs } }; // untouched controls keep the file's values exactly
+    const uniform =
+      base.gears.every((g) => DIRS.every((d) => g.support_stiffness_n_per_m[d] === ref.support_stiffness_n_per_m[d])) &&
+      base.meshes.every((m) => m.mean_stiffness_n_per_m === state.refs.km && (m.te_amplitude_m || 0) === state.refs.te);
+    if (!uniform) notes.push(`gears or meshes differ: the controls show gear ${ref.name} and mesh ${mesh ? mesh.driver + '-' + mesh.driven : '–'}; the others scale with them`);
+    state.adoptNotes = notes;
+  }
+
+  /** Scale `value` of one gear/mesh like the reference moved from `ref` to `target`. */
+  const relative = (value, ref, target) => (value === ref ? target : ref !== 0 ? (value * target) / ref : target);
+
+  /** The current system (SI) from the loaded one and the controls; null while an input is not a number. */
+  function currentSystem(bakeAsymmetry) {
+    const p = state.params;
+    if (!state.base) return null;
+    for (const s of SLIDERS) if (!Number.isFinite(p[s.key])) return null;
+    for (const d of DIRS) if (!Number.isFinite(state.dirs[d])) return null;
+    const sys = structuredClone(state.base);
+    const refs = state.refs;
+    const init = state.initial;
+    const moved = (key) => p[key] !== init[key];
+    if (moved('helix')) sys.helix_angle_deg = p.helix;
+    if (moved('zeta')) sys.damping_ratio = p.zeta;
+    const inputs = inputGears(sys);
+    for (const g of sys.gears) {
+      if (inputs.includes(g.name) && moved('torque')) g.torque_nm = relative(g.torque_nm, refs.torque, p.torque);
+      const s = g.support_stiffness_n_per_m;
+      for (const d of DIRS) {
+        if (state.dirs[d] !== init.dirs[d]) s[d] = relative(s[d], refs.support[d], state.dirs[d] * N_PER_UM);
+        if (p.supportScale !== 1) s[d] *= p.supportScale;
+      }
+      if (p.supportScale !== 1) s.u = (s.u || 0) * p.supportScale;
+    }
+    for (const m of sys.meshes) {
+      const km = moved('km') ? relative(m.mean_stiffness_n_per_m, refs.km, p.km * N_PER_UM) : m.mean_stiffness_n_per_m;
+      if (moved('km') || moved('kaRatio')) {
+        const ratio = (m.stiffness_amplitude_n_per_m || 0) / m.mean_stiffness_n_per_m;
+        m.stiffness_amplitude_n_per_m = (moved('kaRatio') ? relative(ratio, refs.kaRatio, p.kaRatio) : ratio) * km;
+      }
+      m.mean_stiffness_n_per_m = km;
+      if (moved('te')) m.te_amplitude_m = relative(m.te_amplitude_m || 0, refs.te, p.te / UM);
+    }
+    if (bakeAsymmetry && inputs.length === 2) {
+      const g1 = gearOf(sys, inputs[0]);
+      gearOf(sys, inputs[1]).torque_nm = (1 - p.asymmetry) * g1.torque_nm;
+    }
+    return sys;
+  }
+
+  /** Common request fields: the system and, for two-input stages, the asymmetry. */
+  function analysis(extra) {
+    const system = currentSystem(false);
+    if (!system) return null;
+    const body = { system, ...extra };
+    if (twoInputs()) body.asymmetry = state.params.asymmetry;
+    return body;
+  }
+
+  // ------------------------------------------------------------------ errors
+  /** Map a 422 `loc` to the control that produced that field (or null). */
+  function controlForLoc(loc) {
+    const p = loc[0] === 'body' ? loc.slice(1) : loc.slice();
+    switch (p[0]) {
+      case 'asymmetry': return 'asymmetry';
+      case 'f_min_hz': return 'fMin';
+      case 'f_max_hz': return 'fMax';
+      case 'n_points': case 'frequencies_hz': return 'nPoints';
+      case 'outputs': return 'outputs';
+      case 'f_mesh_hz': return 'thF';
+      case 'system': break;
+      default: return null;
+    }
+    const q = p.slice(1);
+    switch (q[0]) {
+      case 'helix_angle_deg': return 'helix';
+      case 'damping_ratio': return 'zeta';
+      case 'gears':
+        if (q[2] === 'torque_nm') return 'torque';
+        if (q[2] === 'support_stiffness_n_per_m') return DIRS.includes(q[3]) ? 'dir-' + q[3] : 'supportScale';
+        return null;
+      case 'meshes':
+        if (q[2] === 'mean_stiffness_n_per_m') return 'km';
+        if (q[2] === 'stiffness_amplitude_n_per_m') return 'kaRatio';
+        if (q[2] === 'te_amplitude_m') return 'te';
+        return null;
+      default: return null;
+    }
+  }
+  const locText = (loc) =>
+    loc.filter((x) => x !== 'body').map((x, i) => (typeof x === 'number' ? `[${x}]` : (i ? '.' : '') + x)).join('');
+
+  function setErrors(source, items) {
+    if (items.length) state.errors.set(source, items);
+    else state.errors.delete(source);
+    renderErrors();
+  }
+  function apiErrorItems(err) {
+    if (err.items.length) {
+      return err.items.map((d) => {
+        const loc = Array.isArray(d.loc) ? d.loc : [];
+        const key = controlForLoc(loc);
+        return { key: key || 'system', msg: key ? d.msg : `${locText(loc) || 'input'}: ${d.msg}` };
+      });
+    }
+    return [{ key: 'system', msg: err.message }];
+  }
+
+  function renderErrors() {
+    const byKey = new Map();
+    const local = state.errors.get('local') || [];
+    const localKeys = new Set(local.map((e) => e.key));
+    for (const [source, items] of state.errors) {
+      for (const { key, msg } of items) {
+        if (source !== 'local' && localKeys.has(key)) continue;
+        if (!byKey.has(key)) byKey.set(key, []);
+        if (!byKey.get(key).includes(msg)) byKey.get(key).push(msg);
+      }
+    }
+    for (const [key, id] of Object.entries(CONTROL_IDS)) {
+      const msgs = byKey.get(key) || [];
+      const box = document.getElementById(id + '-error');
+      if (box) box.textContent = msgs.join(' · ');
+      for (const input of [document.getElementById(id), document.getElementById(id + '-num')]) {
+        if (!input) continue;
+        if (msgs.length) input.setAttribute('aria-invalid', 'true');
+        else input.removeAttribute('aria-invalid');
+      }
+      if (msgs.length && key.startsWith('dir-')) $('#bearing-details').open = true;
+    }
+    const banner = $('#system-error');
+    const sysMsgs = byKey.get('system') || [];
+    banner.textContent = sysMsgs.join(' · ');
+    banner.hidden = sysMsgs.length === 0;
+    const sweepBad = state.errors.has('sweep') || state.errors.has('local');
+    $('#panel-sweep').classList.toggle('stale', sweepBad && !!state.sweep);
+    $('#panel-df').classList.toggle('stale', sweepBad && !!state.sweep);
+    $('#sweep-stale').hidden = !(sweepBad && state.sweep);
+    $('#panel-time').classList.toggle('stale', state.errors.has('th') || state.errors.has('local'));
+    setStatus();
+  }
+
+  // ------------------------------------------------------------------ status line
+  let lastTiming = '';
+  function setStatus() {
+    const dot = $('#status-dot');
+    const text = $('#status-text');
+    const busy = hook.inFlight() > 0;
+    const bad = [...state.errors.keys()].some((k) => k !== 'upload');
+    dot.className = 'dot ' + (busy ? 'busy' : bad ? 'err' : 'ok');
+    text.textContent = busy ? 'computing…' + (lastTiming ? ' · ' + lastTiming : '') : bad ? 'input error · see the highlighted field' : lastTiming || 'ready';
+  }
+
+  // ------------------------------------------------------------------ live channels
+  /** At most one request in flight; inputs meanwhile coalesce into one follow-up (latest wins). */
+  class Channel {
+    constructor(name, make, onResult, onError) {
+      this.name = name;
+      this.make = make; // () => {run(signal)} | null
+      this.onResult = onResult; // (result, meta) => Promise
+      this.onError = onError || ((err) => console.warn(`helidyn: ${name}:`, err)); // eslint-disable-line no-console
+      this.seq = 0;
+      this.shownSeq = 0;
+      this.busy = false;
+      this.dirty = false;
+      this.firstInputAt = null;
+      this.lastInputAt = null;
+      this.ctrl = null;
+      this.after = null; // another channel to let go first (it draws what the user is looking at)
+      this.waiting = false;
+    }
+    idle() {
+      return !this.busy && !this.dirty && !this.kicked && !this.waiting;
+    }
+    trigger(inputAt) {
+      if (inputAt != null) {
+        if (this.firstInputAt == null) this.firstInputAt = inputAt;
+        this.lastInputAt = inputAt;
+      }
+      this.dirty = true;
+      if (!this.busy && !this.kicked && !this.waiting) {
+        this.kicked = true;
+        setTimeout(() => { this.kicked = false; this.pump(); }, 0); // gathers the events of one task
+      }
+    }
+    /** Drop what is in flight (a new system was loaded) and start over. */
+    reset() {
+      if (this.ctrl) this.ctrl.abort();
+      this.shownSeq = this.seq; // whatever is still on its way is stale
+      this.trigger(null);
+    }
+    async pump() {
+      if (this.busy || this.waiting || !this.dirty) return;
+      if (this.after && !this.after.idle()) {
+        this.waiting = true;
+        const t0 = performance.now();
+        while (!this.after.idle() && performance.now() - t0 < 300) await sleep(8);
+        this.waiting = false;
+      }
+      this.dirty = false;
+      const firstAt = this.firstInputAt;
+      const lastAt = this.lastInputAt;
+      this.firstInputAt = this.lastInputAt = null;
+      const job = this.make();
+      if (!job) return;
+      const seq = ++this.seq;
+      const ctrl = (this.ctrl = new AbortController());
+      this.busy = true;
+      setStatus();
+      try {
+        const sentAt = performance.now();
+        const result = await job.run(ctrl.signal);
+        const answeredAt = performance.now();
+        if (seq > this.shownSeq) {
+          this.shownSeq = seq;
+          await this.onResult(result, { seq, firstAt, lastAt, job, sentAt, answeredAt });
+        }
+      } catch (err) {
+        if (!isAbort(err) && seq > this.shownSeq) this.onError(err);
+      } finally {
+        this.busy = false;
+        if (this.ctrl === ctrl) this.ctrl = null;
+        setStatus();
+        if (this.dirty) this.pump();
+      }
+    }
+  }
+
+  const settle = (promise) => promise.then((value) => ({ ok: true, value }), (error) => ({ ok: false, error }));
+
+  /** Handle an analysis failure: 4xx go next to their controls, the rest to the status line. */
+  function reportFailure(source, err) {
+    if (isAbort(err)) return true;
+    if (err instanceof ApiError && err.status >= 400 && err.status < 500) {
+      setErrors(source, apiErrorItems(err));
+    } else if (err instanceof ApiError) {
+      lastTiming = `${source}: ${err.message}`;
+      setStatus();
+    } else {
+      lastTiming = 'server unreachable';
+      setStatus();
+    }
+    return true;
+  }
+
+  const sweepChannel = new Channel(
+    'sweep',
+    () => {
+      const cfg = state.sweepCfg;
+      if (![cfg.fMin, cfg.fMax].every(Number.isFinite)) return null;
+      const system = currentSystem(false);
+      if (!system) return null;
+      const body = sweepRequest(system, twoInputs() ? state.params.asymmetry : null, cfg, state.outputs.slice());
+      const modesKey = JSON.stringify(body.system);
+      return {
+        body,
+        modesKey,
+        run: async (signal) => {
+          const t0 = performance.now();
+          const hits = hook.cacheHits;
+          const modes = state.modesKey === modesKey && state.modes ? Promise.resolve(state.modes) : api('/api/modes', { system: body.system }, signal);
+          const [sweep, modal] = await Promise.all([settle(cachedSweep(body, signal)), settle(modes)]);
+          return { sweep, modal, ms: performance.now() - t0, cached: hook.cacheHits > hits };
+        },
+      };
+    },
+    async (result, meta) => {
+      const { sweep, modal } = result;
+      if (modal.ok) {
+        setErrors('modes', []);
+        if (state.modes !== modal.value) {
+          state.modes = modal.value;
+          state.modesKey = meta.job.modesKey;
+          renderModeTable();
+        }
+      } else if (reportFailure('modes', modal.error) && !sweep.ok) {
+        state.errors.delete('modes'); // the sweep reports the same input error
+      }
+      if (!sweep.ok) {
+        reportFailure('sweep', sweep.error);
+        return;
+      }
+      setErrors('sweep', []);
+      state.sweep = sweep.value;
+      state.sweepBody = meta.job.body;
+      await plotlyReady;
+      const r0 = performance.now();
+      await renderSweep();
+      const r1 = performance.now();
+      await nextPaint();
+      const now = performance.now();
+      hook.renderCount += 1;
+      hook.lastSweep = state.sweep;
+      hook.lastSweepRequest = state.sweepBody;
+      hook.renderLog.push({ seq: meta.seq, asymmetry: state.sweepBody.asymmetry ?? null });
+      if (hook.renderLog.length > 200) hook.renderLog.shift();
+      if (meta.lastAt != null) {
+        hook.lastRenderMs = now - meta.lastAt;
+        hook.lastRenderFromFirstMs = now - meta.firstAt;
+        hook.latencies.push(hook.lastRenderMs);
+        hook.lastPhases = {
+          queue: meta.sentAt - meta.lastAt, api: meta.answeredAt - meta.sentAt, wait: r0 - meta.answeredAt,
+          draw: r1 - r0, paint: now - r1, cached: result.cached,
+        };
+        if (hook.latencies.length > 500) hook.latencies.shift();
+      }
+      const server = result.cached ? 'cached' : `${Math.round(result.ms)} ms API`;
+      lastTiming = `${state.sweep.frequency_hz.length} pts · ${server} · ${Math.round(now - r0)} ms draw`;
+      renderErrors();
+      if (state.eMarkerDirty) {
+        state.eMarkerDirty = false;
+        if (onScreen.get('panel-peak') !== false) moveEMarker();
+        else if (!deferredDraws.has('panel-peak')) deferredDraws.set('panel-peak', renderPeak);
+      }
+      await drawWhenVisible('panel-df', renderDynamicFactor);
+      drawWhenVisible('panel-peaks', async () => renderSummary());
+      if (state.peakAfterSweep) {
+        state.peakAfterSweep = false;
+        schedulePeak(50);
+      }
+    },
+  );
+
+  const historyCache = { key: null, value: null };
+  const timeChannel = new Channel(
+    'time history',
+    () => {
+      const f = state.th.f;
+      if (!Number.isFinite(f)) return null;
+      const output = state.th.output;
+      const body = analysis({ f_mesh_hz: f, periods: 2, samples_per_period: 128, outputs: [output] });
+      if (!body) return null;
+      const two = 'asymmetry' in body;
+      const e = two ? body.asymmetry : null;
+      const zeroKey = JSON.stringify([body.system, f, output]);
+      return {
+        body,
+        run: async (signal) => {
+          const current = api('/api/time-history', body, signal);
+          let zero = null;
+          if (two && e !== 0) {
+            zero = historyCache.key === zeroKey ? Promise.resolve(historyCache.value) : api('/api/time-history', { ...body, asymmetry: 0 }, signal);
+          }
+          const [cur, z] = await Promise.all([current, zero]);
+          if (two) {
+            historyCache.key = zeroKey;
+            historyCache.value = e === 0 ? cur : z;
+          }
+          return { current: cur, zero: e === 0 ? cur : z, e, output, two };
+        },
+      };
+    },
+    async (result) => {
+      setErrors('th', []);
+      state.history = result;
+      await drawWhenVisible('panel-time', renderTimeHistory);
+    },
+    (err) => reportFailure('th', err),
+  );
+  timeChannel.after = sweepChannel;
+  const channels = [sweepChannel, timeChannel];
+
+  // ------------------------------------------------------------------ peak RMS vs e (batch)
+  const peakJob = { timer: 0, ctrl: null, seq: 0, busy: false };
+  function schedulePeak(delay = 400) {
+    clearTimeout(peakJob.timer);
+    peakJob.timer = setTimeout(runPeak, delay);
+  }
+
+  function largestMaxima(y, count) {
+    const idx = [];
+    for (let i = 0; i < y.length; i++) {
+      const left = i === 0 ? -Infinity : y[i - 1];
+      const right = i === y.length - 1 ? -Infinity : y[i + 1];
+      if (y[i] >= left && y[i] >= right) idx.push(i);
+    }
+    return idx.sort((a, b) => y[b] - y[a]).slice(0, count);
+  }
+
+  async function runPeak() {
+    if (peakJob.ctrl) peakJob.ctrl.abort();
+    const seq = ++peakJob.seq;
+    const cfg = state.sweepCfg;
+    const system = currentSystem(false);
+    const sub = $('#peak-sub');
+    if (!twoInputs()) {
+      state.peak = null;
+      sub.textContent = 'needs a stage with exactly two input gears';
+      await plotlyReady;
+      Plotly.purge('peak-plot');
+      $('#peak-plot').innerHTML = '<p class="panel-msg">The torque asymmetry e applies to stages with exactly two input gears.</p>';
+      return;
+    }
+    if (!system || ![cfg.fMin, cfg.fMax].every(Number.isFinite)) return;
+    const ctrl = (peakJob.ctrl = new AbortController());
+    const outputs = state.outputs.slice();
+    const n = Math.min(cfg.n, PEAK_COARSE_MAX);
+    const fTh = Number.isFinite(state.th.f) && state.th.f > 0 ? state.th.f : null;
+    peakJob.busy = true;
+    setStatus();
+    await plotlyReady;
+    sub.textContent = `computing ${E_GRID.length} sweeps…`;
+    const one = async (e) => {
+      const coarse = await cachedSweep(sweepRequest(system, e, { ...cfg, n }, outputs), ctrl.signal);
+      const f = coarse.frequency_hz;
+      const fine = new Set(fTh != null ? [fTh] : []);
+      for (const dof of outputs) {
+        for (const i of largestMaxima(coarse.rms_m[dof], 3)) {
+          const lo = f[Math.max(i - 1, 0)];
+          const hi = f[Math.min(i + 1, f.length - 1)];
+          for (let k = 0; k < PEAK_REFINE; k++) fine.add(lo + ((hi - lo) * k) / (PEAK_REFINE - 1));
+        }
+      }
+      const freqs = [...fine].sort((a, b) => a - b);
+      const refined = await api('/api/sweep', { system, asymmetry: e, frequencies_hz: freqs, outputs }, ctrl.signal);
+      const out = {};
+      for (const dof of outputs) {
+        let best = { rms: -1, f: NaN };
+        for (const s of [coarse, refined]) {
+          s.rms_m[dof].forEach((v, i) => { if (v > best.rms) best = { rms: v, f: s.frequency_hz[i] }; });
+        }
+        const at = fTh != null ? refined.rms_m[dof][refined.frequency_hz.indexOf(fTh)] : null;
+        out[dof] = { ...best, at };
+      }
+      return out;
+    };
+    try {
+      const results = new Array(E_GRID.length);
+      let next = 0;
+      const worker = async () => {
+        while (next < E_GRID.length) {
+          const i = next++;
+          results[i] = await one(E_GRID[i]);
+        }
+      };
+      await Promise.all([worker(), worker()]); // two at a time: the server has two workers
+      if (seq !== peakJob.seq) return;
+      state.peak = { outputs, results, fTh, n, fMin: cfg.fMin, fMax: cfg.fMax };
+      await drawWhenVisible('panel-peak', renderPeak);
+    } catch (err) {
+      if (seq === peakJob.seq && !isAbort(err)) sub.textContent = 'not computed: ' + err.message;
+    } finally {
+      if (seq === peakJob.seq) {
+        peakJob.busy = false;
+        setStatus();
+      }
+    }
+  }
+
+  // ------------------------------------------------------------------ plots
+  const AXIS = {
+    gridcolor: '#edf1f6', zeroline: false, exponentformat: 'power', showline: true, linecolor: '#cfd7e2', ticks: 'outside',
+    tickcolor: '#cfd7e2', ticklen: 4, automargin: true, title: { standoff: 8 },
+  };
+  function layoutBase(extra) {
+    return {
+      margin: { l: 62, r: 14, t: 30, b: 44 },
+      paper_bgcolor: '#ffffff',
+      plot_bgcolor: '#ffffff',
+      font: { family: FONT_FAMILY, size: 11.5, color: '#344054' },
+      hovermode: 'x unified',
+      hoverlabel: { bgcolor: '#ffffff', bordercolor: '#cfd7e2', font: { family: FONT_FAMILY, size: 11.5, color: '#101828' } },
+      legend: { orientation: 'h', x: 0, xanchor: 'left', y: 1.02, yanchor: 'bottom', font: { size: 11.5 }, bgcolor: 'rgba(0,0,0,0)' },
+      ...extra,
+    };
+  }
+  const plotConfig = (filename) => ({
+    responsive: true,
+    displaylogo: false,
+    modeBarButtonsToRemove: ['select2d', 'lasso2d'],
+    toImageButtonOptions: { format: 'png', filename, scale: 2 },
+  });
+
+  function colorOf(dof) {
+    if (!state.colors.has(dof)) {
+      const used = new Set(state.colors.values());
+      state.colors.set(dof, PALETTE.find((c) => !used.has(c)) || PALETTE[state.colors.size % PALETTE.length]);
+    }
+    return state.colors.get(dof);
+  }
+
+  /** Non-rigid modes within [lo, hi], grouped when frequencies coincide. */
+  function modeGroups(lo, hi) {
+    if (!state.modes) return [];
+    const groups = [];
+    for (const m of state.modes.modes) {
+      if (m.kind === 'rigid' || m.frequency_hz < lo || m.frequency_hz > hi) continue;
+      const last = groups[groups.length - 1];
+      if (last && Math.abs(m.frequency_hz - last.f) <= 1e-6 * m.frequency_hz) last.modes.push(m);
+      else groups.push({ f: m.frequency_hz, modes: [m] });
+    }
+    return groups;
+  }
+  function modeMarkers(lo, hi, faint) {
+    const shapes = [];
+    for (const g of modeGroups(lo, hi)) {
+      const mesh = g.modes.some((m) => m.kind === 'mesh');
+      const types = [...new Set(g.modes.map((m) => m.symmetry))];
+      const color = TYPE_COLOR[types.length === 1 ? types[0] : null];
+      const selected = g.modes.some((m) => m.index === state.selectedMode);
+      const shape = {
+        type: 'line', xref: 'x', yref: 'paper', x0: g.f, x1: g.f, y0: 0, y1: 1, layer: 'below',
+        line: { color, width: selected ? 2.4 : 1, dash: mesh ? 'dash' : 'dot' },
+        opacity: faint ? 0.3 : selected ? 1 : mesh ? 0.75 : 0.45,
+      };
+      if (!faint && (mesh || selected)) {
+        const label = selected ? `${g.modes.map((m) => m.index + 1).join(',')} · ${g.f.toFixed(1)} Hz` : '';
+        shape.label = { text: label || types.map((t) => t || '·').join(''), textposition: 'end', textangle: 0, yanchor: 'bottom', padding: 2, font: { size: selected ? 11 : 9.5, color } };
+      }
+      shapes.push(shape);
+    }
+    return { shapes };
+  }
+
+  function sweepLayout() {
+    const cfg = state.sweepCfg;
+    const s = state.sweep;
+    const body = state.sweepBody;
+    const lo = Math.min(...s.frequency_hz);
+    const hi = Math.max(...s.frequency_hz);
+    const { shapes } = modeMarkers(lo, hi, false);
+    const yaxis = { ...AXIS, title: { text: 'RMS displacement (µm)', standoff: 8 }, type: cfg.yLog ? 'log' : 'linear', exponentformat: 'power' };
+    if (cfg.yLog) {
+      const peak = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])));
+      if (peak > 0) yaxis.range = [Math.log10(peak * UM) - 6, Math.log10(peak * UM) + 0.3];
+    } else {
+      yaxis.rangemode = 'tozero';
+    }
+    return layoutBase({
+      xaxis: { ...AXIS, title: { text: 'Mesh frequency (Hz)', standoff: 6 }, range: [lo, hi], hoverformat: '.1f' },
+      yaxis,
+      shapes,
+      legend: { orientation: 'v', x: 1.01, xanchor: 'left', y: 1, yanchor: 'top', font: { size: 11.5 }, bgcolor: 'rgba(0,0,0,0)', itemwidth: 24 },
+      margin: { l: 62, r: 10, t: 26, b: 44 },
+      uirevision: `${cfg.fMin}|${cfg.fMax}|${cfg.yLog}`,
+    });
+  }
+
+  async function renderSweep() {
+    await plotlyReady;
+    const s = state.sweep;
+    const body = state.sweepBody;
+    const overall = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])));
+    const traces = body.outputs.map((dof) => {
+      const y = s.rms_m[dof].map((v) => v * UM);
+      const peak = Math.max(...s.rms_m[dof]);
+      const zero = !(peak > 1e-12 * overall);
+      return {
+        type: 'scatter', mode: 'lines', name: zero ? `${dof} ≡ 0 (round-off)` : dof,
+        x: s.frequency_hz, y, line: { color: colorOf(dof), width: 1.8 },
+        hovertemplate: `${dof} %{y:.4~g} µm<extra></extra>`,
+      };
+    });
+    await Plotly.react('sweep-plot', traces, sweepLayout(), plotConfig('helidyn-rms-sweep'));
+    const e = 'asymmetry' in body ? `e = ${sig(body.asymmetry, 3)}` : 'no asymmetry (not a two-input stage)';
+    $('#sweep-sub').textContent = `${e} · ${s.frequency_hz.length} points, ${sig(body.f_min_hz)}–${sig(body.f_max_hz)} Hz · harmonic balance · ${s.natural_frequencies_hz.length} modes`;
+  }
+
+  async function renderDynamicFactor() {
+    await plotlyReady;
+    const s = state.sweep;
+    const meshes = Object.keys(s.dynamic_factor);
+    const meshColors = ['#0f766e', '#e8590c', '#7c3aed', '#c2255c', '#1098ad', '#2f9e44'];
+    const traces = meshes.map((name, i) => ({
+      type: 'scatter', mode: 'lines', name: `mesh ${name}`, x: s.frequency_hz, y: s.dynamic_factor[name],
+      line: { color: meshColors[i % meshColors.length], width: 1.7 }, connectgaps: false,
+      hovertemplate: `mesh ${name} %{y:.4f}<extra></extra>`,
+    }));
+    const lo = s.frequency_hz[0];
+    const hi = s.frequency_hz[s.frequency_hz.length - 1];
+    const { shapes } = modeMarkers(lo, hi, true);
+    shapes.push({ type: 'line', xref: 'paper', x0: 0, x1: 1, yref: 'y', y0: 1, y1: 1, line: { color: '#667085', width: 1, dash: 'dot' } });
+    await Plotly.react('df-plot', traces, layoutBase({
+      xaxis: { ...AXIS, title: { text: 'Mesh frequency (Hz)', standoff: 6 }, range: [lo, hi], hoverformat: '.1f' },
+      yaxis: { ...AXIS, title: { text: 'Dynamic factor (–)', standoff: 8 } },
+      legend: { ...layoutBase({}).legend, x: 1, xanchor: 'right' },
+      shapes,
+      uirevision: `${state.sweepCfg.fMin}|${state.sweepCfg.fMax}`,
+    }), plotConfig('helidyn-dynamic-factor'));
+    hook.renders.df += 1;
+  }
+
+  async function renderTimeHistory() {
+    await plotlyReady;
+    const h = state.history;
+    const out = h.output;
+    const traces = [];
+    const series = [];
+    if (h.two && h.e !== 0 && h.zero) series.push({ label: 'e = 0', data: h.zero, color: '#98a2b3', dash: 'dash' });
+    series.push({ label: h.two ? `e = ${sig(h.e, 3)}` : 'current', data: h.current, color: colorOf(out), dash: 'solid' });
+    let meanText = '';
+    const sweepScale = state.sweep ? Math.max(...Object.values(state.sweep.rms_m).map((v) => Math.max(...v))) : 0;
+    const scale = sweepScale || Math.max(...series.map((s) => Math.max(...s.data.displacement_m[out].map(Math.abs))));
+    let bigOnes = 0;
+    for (const s of series) {
+      const x = s.data.t_s.map((t) => t * 1e3);
+      const raw = s.data.displacement_m[out];
+      const mean = raw.reduce((a, b) => a + b, 0) / raw.length;
+      const y = raw.map((v) => (v - mean) * UM);
+      const rms = Math.sqrt(y.reduce((a, b) => a + b * b, 0) / y.length);
+      traces.push({
+        type: 'scatter', mode: 'lines', name: `${s.label} · RMS ${rms > 1e-9 * scale * UM ? sig(rms, 3) + ' µm' : '0 (round-off)'}`, x, y,
+        line: { color: s.color, width: 1.8, dash: s.dash, shape: 'spline', smoothing: 0.6 },
+        hovertemplate: `${s.label} %{y:.4~g} µm<extra></extra>`,
+      });
+      if (rms > 1e-9 * scale * UM) bigOnes += 1;
+      meanText = Math.abs(mean) > 1e-9 * scale ? `mean ${sig(mean * UM, 3)} µm removed` : 'mean 0';
+    }
+    const yaxis = { ...AXIS, title: { text: `${out} about its mean (µm)`, standoff: 8 } };
+    if (!bigOnes) yaxis.range = [-1e-3, 1e-3]; // all at round-off: show them as the zero they are
+    await Plotly.react('time-plot', traces, layoutBase({
+      xaxis: { ...AXIS, title: { text: 'Time (ms)', standoff: 6 }, hoverformat: '.4f' },
+      yaxis,
+      showlegend: true,
+    }), plotConfig('helidyn-time-history'));
+    $('#time-sub').textContent = `${out} at ${sig(h.current.f_mesh_hz, 5)} Hz · 2 mesh periods · ${meanText}`;
+    hook.renders.time += 1;
+  }
+
+  async function renderPeak() {
+    const pk = state.peak;
+    if (!pk) return;
+    await plotlyReady;
+    const dof = pk.outputs.includes(state.peakOutput) ? state.peakOutput : pk.outputs[0];
+    const rows = pk.results.map((r) => r[dof]);
+    const traces = [{
+      type: 'scatter', mode: 'lines+markers', name: `peak ${dof}`, x: E_GRID, y: rows.map((r) => r.rms * UM),
+      customdata: rows.map((r) => r.f), line: { color: colorOf(dof), width: 2 }, marker: { size: 6 },
+      hovertemplate: `peak %{y:.4~g} µm at %{customdata:.1f} Hz<extra></extra>`,
+    }];
+    if (pk.fTh != null) {
+      traces.push({
+        type: 'scatter', mode: 'lines+markers', name: `at ${sig(pk.fTh, 5)} Hz`, x: E_GRID, y: rows.map((r) => r.at * UM),
+        line: { color: '#667085', width: 1.5, dash: 'dash' }, marker: { size: 5, symbol: 'square' },
+        hovertemplate: `at ${sig(pk.fTh, 5)} Hz %{y:.4~g} µm<extra></extra>`,
+      });
+    }
+    await Plotly.react('peak-plot', traces, layoutBase({
+      xaxis: { ...AXIS, title: { text: 'Torque asymmetry e (–)', standoff: 6 }, range: [-0.01, 0.51], hoverformat: '.2f' },
+      yaxis: { ...AXIS, title: { text: `${dof} RMS (µm)`, standoff: 8 }, rangemode: 'tozero' },
+      shapes: [currentEShape()],
+    }), plotConfig('helidyn-peak-vs-e'));
+    $('#peak-sub').textContent = `max over ${sig(pk.fMin)}–${sig(pk.fMax)} Hz (${pk.n}-pt sweep, refined at the 3 largest maxima) · dotted: current e`;
+    hook.renders.peak += 1;
+  }
+  function currentEShape() {
+    return { type: 'line', xref: 'x', yref: 'paper', x0: state.params.asymmetry, x1: state.params.asymmetry, y0: 0, y1: 1, line: { color: '#0f766e', width: 1.2, dash: 'dot' } };
+  }
+  function moveEMarker() {
+    const div = $('#peak-plot');
+    if (state.peak && div.data && Number.isFinite(state.params.asymmetry)) Plotly.relayout(div, { shapes: [currentEShape()] });
+  }
+
+  // ------------------------------------------------------------------ mode table
+  function renderModeTable() {
+    const tbody = $('#mode-table tbody');
+    const m = state.modes;
+    const rows = m.modes.map((mode) => {
+      const energy = Object.values(mode.mesh_energy_fraction).reduce((a, b) => a + b, 0);
+      const cls = mode.symmetry ? mode.symmetry.toLowerCase() : 'n';
+      const sel = mode.index === state.selectedMode;
+      return `<tr data-index="${mode.index}" class="${mode.kind}" aria-selected="${sel}" tabindex="-1">
+        <td class="num">${mode.index + 1}</td>
+        <td class="num">${fixed(mode.frequency_hz, 1)}</td>
+        <td><span class="badge ${cls}" title="${mode.symmetry ? 'Type ' + mode.symmetry : 'no 180° symmetry class'}">${mode.symmetry || '–'}</span></td>
+        <td>${mode.kind}</td>
+        <td class="num"><span class="energy"><i style="width:${Math.round(clamp(energy, 0, 1) * 22)}px"></i>${fixed(energy * 100, 1)}</span></td>
+        <td class="dofs">${mode.dominant_dofs.map(esc).join(' ')}</td></tr>`;
+    });
+    tbody.innerHTML = rows.join('');
+    const focusRow = tbody.querySelector('tr[aria-selected="true"]') || tbody.querySelector('tr');
+    if (focusRow) focusRow.tabIndex = 0;
+    $('#modes-sub').textContent = `${m.modes.length} modes · ${m.dof_names.length} DOF · mean mesh stiffness · choose a row to view it`;
+    hook.renders.modes += 1;
+  }
+
+  function selectMode(index, focus) {
+    markMode(index, focus);
+    sendViewer({ view: 'mode', mode_index: index });
+  }
+  function markMode(index, focus) {
+    const tbody = $('#mode-table tbody');
+    state.selectedMode = index;
+    for (const tr of tbody.rows) {
+      const on = Number(tr.dataset.index) === index;
+      tr.setAttribute('aria-selected', String(on));
+      tr.tabIndex = on ? 0 : -1;
+      if (on && focus) tr.focus();
+    }
+    const mode = state.modes && state.modes.modes.find((m) => m.index === index);
+    if (mode) {
+      $('#viewer-sub').textContent = `mode ${index + 1} · ${mode.frequency_hz.toFixed(1)} Hz · Type ${mode.symmetry || '–'} · ${mode.kind}`;
+    }
+    if (state.sweep && $('#sweep-plot').data) {
+      const lo = state.sweep.frequency_hz[0];
+      const hi = state.sweep.frequency_hz[state.sweep.frequency_hz.length - 1];
+      Plotly.relayout('sweep-plot', modeMarkers(lo, hi, false));
+    }
+  }
+
+  // ------------------------------------------------------------------ summary
+  function renderSummary() {
+    const s = state.sweep;
+    const body = state.sweepBody;
+    const f = s.frequency_hz;
+    const overall = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])));
+    const argmax = (arr) => arr.reduce((best, v, i) => (v != null && (best < 0 || v > arr[best]) ? i : best), -1);
+    let html = '<table><thead><tr><th>Output</th><th class="num">max RMS (µm)</th><th class="num">at (Hz)</th></tr></thead><tbody>';
+    for (const dof of body.outputs) {
+      const y = s.rms_m[dof];
+      const i = argmax(y);
+      const zero = !(y[i] > 1e-12 * overall);
+      html += `<tr><td><span class="swatch" style="background:${colorOf(dof)}"></span>${esc(dof)}</td>` +
+        (zero ? '<td class="num zero">0 (round-off)</td><td class="num zero">–</td>' : `<td class="num">${sig(y[i] * UM, 4)}</td><td class="num">${fixed(f[i], 1)}</td>`) + '</tr>';
+    }
+    html += '</tbody></table><table><thead><tr><th>Mesh</th><th class="num">static force (kN)</th><th class="num">max DF</th><th class="num">at (Hz)</th></tr></thead><tbody>';
+    for (const mesh of Object.keys(s.dynamic_factor)) {
+      const y = s.dynamic_factor[mesh];
+      const i = argmax(y);
+      html += `<tr><td>${esc(mesh)}</td><td class="num">${sig(s.static_mesh_force_n[mesh] / 1e3, 4)}</td>` +
+        `<td class="num">${i >= 0 ? fixed(y[i], 3) : '–'}</td><td class="num">${i >= 0 ? fixed(f[i], 1) : '–'}</td></tr>`;
+    }
+    html += '</tbody></table>';
+    $('#summary').innerHTML = html;
+  }
+
+  // ------------------------------------------------------------------ viewer
+  async function probeViewer() {
+    const panel = $('#viewer-panel');
+    let ok = false;
+    if (new URLSearchParams(location.search).get('viewer') !== 'off') {
+      try {
+        const res = await fetch('/viewer/', { cache: 'no-store' });
+        ok = res.ok;
+      } catch (_) {
+        ok = false;
+      }
+    }
+    state.viewer.available = ok;
+    hook.viewer = ok;
+    panel.hidden = !ok;
+    document.body.classList.toggle('no-viewer', !ok);
+    if (ok) $('#viewer-frame').src = '/viewer/';
+  }
+
+  /** Tell the viewer what to show (ignored when the viewer is not there: 404). */
+  function sendViewer(view) {
+    state.viewer.view = view;
+    clearTimeout(state.viewer.timer);
+    state.viewer.timer = setTimeout(async () => {
+      const system = currentSystem(false);
+      if (!system) return;
+      if (state.viewer.ctrl) state.viewer.ctrl.abort();
+      const ctrl = (state.viewer.ctrl = new AbortController());
+      const body = { system, asymmetry: twoInputs() ? state.params.asymmetry : null, ...view };
+      try {
+        await api('/api/viewer/state', body, ctrl.signal);
+      } catch (_) {
+        // 404: no viewer yet; anything else is the viewer's business
+      }
+    }, 0);
+  }
+  /** After a change of the system, show the viewer the same state again (debounced). */
+  let viewerResync = 0;
+  function resyncViewer() {
+    if (!state.viewer.view) return;
+    clearTimeout(viewerResync);
+    viewerResync = setTimeout(() => sendViewer(state.viewer.view), 300);
+  }
+
+  // ------------------------------------------------------------------ controls
+  const sliderPos = (s, v) => (s.log ? Math.round((LOG_STEPS * Math.log(clamp(v, s.min, s.max) / s.min)) / Math.log(s.max / s.min)) : clamp(v, s.min, s.max));
+  const sliderVal = (s, pos) => (s.log ? Number((s.min * Math.pow(s.max / s.min, pos / LOG_STEPS)).toPrecision(3)) : Number(pos));
+
+  function buildControls() {
+    for (const s of SLIDERS) {
+      const field = el('div', { class: 'field', id: s.id + '-field' });
+      field.innerHTML = `
+        <div class="field-head"><label for="${s.id}">${esc(s.label)} <span class="sym">${s.sym}</span></label>
+        <span class="unit"${s.unit === '–' ? ' title="dimensionless"' : ''}>${s.unit === '–' ? '(–)' : esc(s.unit)}</span></div>
+        <div class="slider-row">
+          <input type="range" id="${s.id}" min="${s.log ? 0 : s.min}" max="${s.log ? LOG_STEPS : s.max}" step="${s.log ? 1 : s.step}"
+            aria-describedby="${s.id}-error" aria-valuetext="">
+          <input type="number" id="${s.id}-num" step="any" aria-label="${esc(s.label)}${s.unit === '–' ? '' : ' in ' + esc(s.unit)}"
+            aria-describedby="${s.id}-error" inputmode="decimal">
+        </div>
+        <div class="field-error" id="${s.id}-error" role="alert"></div>`;
+      $('#group-' + s.group).append(field);
+      const range = field.querySelector('input[type=range]');
+      const num = field.querySelector('input[type=number]');
+      range.addEventListener('input', (ev) => {
+        const v = sliderVal(s, range.value);
+        state.params[s.key] = v;
+        num.value = inputText(v);
+        range.setAttribute('aria-valuetext', `${inputText(v)} ${s.unit === '–' ? '' : s.unit}`.trim());
+        clearLocal(s.key);
+        changed(s.key, ev);
+      });
+      num.addEventListener('input', (ev) => {
+        const text = num.value.trim();
+        const v = text === '' ? NaN : Number(text);
+        if (!Number.isFinite(v)) {
+          state.params[s.key] = NaN;
+          setLocal(s.key, 'enter a number');
+          return;
+        }
+        state.params[s.key] = v;
+        range.value = sliderPos(s, v);
+        clearLocal(s.key);
+        changed(s.key, ev);
+      });
+    }
+    // per-direction bearing stiffness
+    const grid = $('#group-dirs');
+    for (const d of DIRS) {
+      const f = el('div', { class: 'field' });
+      f.innerHTML = `<label for="bearing-${d}">${d}</label>
+        <input type="number" id="bearing-${d}" step="any" min="0" aria-label="bearing stiffness ${d} in N/µm" aria-describedby="bearing-${d}-error">
+        <span class="eff" id="bearing-${d}-eff"></span>`;
+      grid.append(f);
+      const input = f.querySelector('input');
+      input.addEventListener('input', (ev) => {
+        const text = input.value.trim();
+        const v = text === '' ? NaN : Number(text);
+        state.dirs[d] = v;
+        if (!Number.isFinite(v)) return setLocal('dir-' + d, `${d}: enter a number`);
+        clearLocal('dir-' + d);
+        changed('dir-' + d, ev);
+      });
+    }
+    const errs = el('div', { class: 'dir-errors' });
+    for (const d of DIRS) errs.append(el('div', { class: 'field-error', id: `bearing-${d}-error`, role: 'alert' }));
+    grid.append(errs);
+
+    // sweep settings
+    const numberSetting = (id, key, apply) => {
+      const input = document.getElementById(id);
+      input.addEventListener('input', (ev) => {
+        const text = input.value.trim();
+        const v = text === '' ? NaN : Number(text);
+        apply(v);
+        if (!Number.isFinite(v)) return setLocal(key, 'enter a number');
+        clearLocal(key);
+        changed(key, ev);
+      });
+    };
+    numberSetting('f-min', 'fMin', (v) => { state.sweepCfg.fMin = v; });
+    numberSetting('f-max', 'fMax', (v) => { state.sweepCfg.fMax = v; });
+    numberSetting('th-frequency', 'thF', (v) => { state.th.f = v; });
+    $('#n-points').addEventListener('change', (ev) => {
+      state.sweepCfg.n = Number($('#n-points').value);
+      changed('nPoints', ev);
+    });
+    for (const r of document.querySelectorAll('input[name="y-scale"]')) {
+      r.addEventListener('change', () => {
+        state.sweepCfg.yLog = $('#y-log').checked;
+        if (state.sweep) renderSweep();
+      });
+    }
+    $('#th-output').addEventListener('change', (ev) => {
+      state.th.output = $('#th-output').value;
+      changed('thOutput', ev);
+    });
+    $('#peak-output').addEventListener('change', () => {
+      state.peakOutput = $('#peak-output').value;
+      renderPeak();
+    });
+  }
+
+  function setLocal(key, msg) {
+    const items = (state.errors.get('local') || []).filter((e) => e.key !== key);
+    items.push({ key, msg });
+    setErrors('local', items);
+  }
+  function clearLocal(key) {
+    const items = (state.errors.get('local') || []).filter((e) => e.key !== key);
+    setErrors('local', items);
+  }
+
+  /** Put the parameter values into the controls (after a system was loaded). */
+  function syncControls() {
+    for (const s of SLIDERS) {
+      const v = state.params[s.key];
+      const range = document.getElementById(s.id);
+      range.value = sliderPos(s, v);
+      range.setAttribute('aria-valuetext', `${inputText(v)} ${s.unit === '–' ? '' : s.unit}`.trim());
+      document.getElementById(s.id + '-num').value = inputText(v);
+    }
+    for (const d of DIRS) document.getElementById('bearing-' + d).value = inputText(state.dirs[d]);
+    const two = twoInputs();
+    for (const id of ['asymmetry', 'asymmetry-num']) document.getElementById(id).disabled = !two;
+    renderOutputs();
+    renderDerived();
+  }
+
+  function renderDerived() {
+    const p = state.params;
+    const note = $('#torques-note');
+    const inputs = state.base ? inputGears(state.base) : [];
+    const lines = [];
+    if (inputs.length === 2 && Number.isFinite(p.torque) && Number.isFinite(p.asymmetry)) {
+      lines.push(`T<sub>${esc(inputs[0])}</sub> = ${sig(p.torque, 5)} N·m · T<sub>${esc(inputs[1])}</sub> = (1 − e)·T<sub>${esc(inputs[0])}</sub> = ${sig((1 - p.asymmetry) * p.torque, 5)} N·m`);
+    } else if (inputs.length !== 2) {
+      lines.push(`${inputs.length} input gears (${inputs.map(esc).join(', ')}), each at T; e applies to two-input stages only`);
+    }
+    for (const n of state.adoptNotes || []) lines.push(`<span class="note">${esc(n)}</span>`);
+    note.innerHTML = lines.join('<br>');
+    for (const d of DIRS) {
+      const eff = state.dirs[d] * p.supportScale;
+      document.getElementById(`bearing-${d}-eff`).textContent = Number.isFinite(eff) ? `→ ${sig(eff, 4)}` : '';
+    }
+  }
+
+  function renderOutputs() {
+    const box = $('#outputs');
+    box.innerHTML = '';
+    for (const g of state.base.gears) {
+      box.append(el('span', { class: 'gear', title: `gear ${g.name}` }, esc(g.name)));
+      for (const c of COORDS) {
+        const dof = c + g.name;
+        const on = state.outputs.includes(dof);
+        const chip = el('button', { type: 'button', class: 'chip', 'aria-pressed': String(on), title: `RMS of ${dof}`, 'data-dof': dof }, esc(c));
+        if (on) chip.style.background = colorOf(dof);
+        chip.addEventListener('click', (ev) => {
+          const i = state.outputs.indexOf(dof);
+          if (i >= 0) {
+            if (state.outputs.length === 1) return; // keep one output
+            state.outputs.splice(i, 1);
+          } else {
+            state.outputs.push(dof);
+          }
+          renderOutputs();
+          changed('outputs', ev);
+        });
+        box.append(chip);
+      }
+    }
+    const dofs = dofNames(state.base);
+    fillSelect($('#th-output'), dofs, state.th.output, (v) => { state.th.output = v; });
+    fillSelect($('#peak-output'), state.outputs, state.peakOutput, (v) => { state.peakOutput = v; });
+  }
+  function fillSelect(select, values, current, set) {
+    const value = values.includes(current) ? current : values[0];
+    select.innerHTML = values.map((v) => `<option${v === value ? ' selected' : ''}>${esc(v)}</option>`).join('');
+    set(value);
+  }
+
+  /** A control changed: decide what to recompute. */
+  function changed(key, ev) {
+    const at = ev && ev.timeStamp > 0 && ev.timeStamp <= performance.now() ? ev.timeStamp : performance.now();
+    hook.lastInputAt = at;
+    renderDerived();
+    const system = !['asymmetry', 'fMin', 'fMax', 'nPoints', 'outputs', 'thF', 'thOutput'].includes(key);
+    if (!['thF', 'thOutput'].includes(key)) sweepChannel.trigger(at);
+    if (!['fMin', 'fMax', 'nPoints', 'outputs'].includes(key)) timeChannel.trigger(at);
+    if (key === 'asymmetry') state.eMarkerDirty = true; // moved after the sweep is drawn
+    else if (key !== 'thOutput') schedulePeak();
+    if (system || key === 'asymmetry') resyncViewer();
+  }
+
+  // ------------------------------------------------------------------ loading systems
+  async function loadSystem(system, label) {
+    adoptSystem(system, label);
+    const dofs = dofNames(state.base);
+    state.outputs = state.outputs.filter((d) => dofs.includes(d));
+    if (!state.outputs.length) state.outputs = DEFAULT_OUTPUTS.every((d) => dofs.includes(d)) ? DEFAULT_OUTPUTS.slice() : dofs.slice(0, 6);
+    if (!dofs.includes(state.th.output)) state.th.output = dofs.includes('wy2') ? 'wy2' : dofs[0];
+    state.selectedMode = null;
+    state.modes = null;
+    state.modesKey = null;
+    state.errors.delete('local');
+    state.errors.delete('sweep');
+    state.errors.delete('modes');
+    state.errors.delete('th');
+    syncControls();
+    renderErrors();
+    for (const c of channels) c.reset();
+    state.peakAfterSweep = true; // the study starts once the first sweep is drawn
+    resyncViewer();
+  }
+
+  async function choosePreset(name) {
+    try {
+      const system = await api('/api/presets/' + encodeURIComponent(name));
+      setErrors('upload', []);
+      await loadSystem(system, name);
+    } catch (err) {
+      setErrors('upload', [{ key: 'system', msg: `preset ${name}: ${err.message}` }]);
+    }
+  }
+
+  async function uploadFile(file) {
+    let system;
+    try {
+      system = JSON.parse(await file.text());
+    } catch (err) {
+      setErrors('upload', [{ key: 'system', msg: `${file.name}: not JSON (${err.message})` }]);
+      return;
+    }
+    try {
+      await api('/api/system/check', { system });
+    } catch (err) {
+      const items = err instanceof ApiError && err.items.length
+        ? err.items.map((d) => ({ key: 'system', msg: `${file.name}: ${locText(d.loc || []) || 'system'}: ${d.msg}` }))
+        : [{ key: 'system', msg: `${file.name}: ${err.message}` }];
+      setErrors('upload', items);
+      return;
+    }
+    setErrors('upload', []);
+    const select = $('#preset');
+    let opt = select.querySelector('option[data-file]');
+    if (!opt) {
+      opt = el('option', { 'data-file': '1', value: '__file__' });
+      select.append(opt);
+    }
+    opt.textContent = `file: ${file.name}`;
+    select.value = '__file__';
+    await loadSystem(system, file.name);
+  }
+
+  // ------------------------------------------------------------------ exports
+  function sweepCsv(answer, body) {
+    const meshes = Object.keys(answer.dynamic_factor);
+    const header = ['frequency_hz', ...body.outputs.map((d) => `rms_${d}_m`), ...meshes.map((m) => `dynamic_factor_${m}`),
+      ...meshes.map((m) => `dte_rms_${m}_m`), ...meshes.map((m) => `mesh_force_rms_${m}_n`)];
+    const columns = [answer.frequency_hz, ...body.outputs.map((d) => answer.rms_m[d]), ...meshes.map((m) => answer.dynamic_factor[m]),
+      ...meshes.map((m) => answer.dte_rms_m[m]), ...meshes.map((m) => answer.mesh_force_rms_n[m])];
+    const lines = [header.join(',')];
+    for (let i = 0; i < answer.frequency_hz.length; i++) {
+      lines.push(columns.map((c) => (c[i] == null ? '' : String(c[i]))).join(','));
+    }
+    return lines.join('\n') + '\n';
+  }
+  const exportName = (ext) => {
+    const body = state.sweepBody;
+    const e = body && 'asymmetry' in body ? `-e${body.asymmetry}` : '';
+    return `helidyn-sweep-${(state.base.name || 'stage').replace(/[^A-Za-z0-9_-]+/g, '_')}${e}.${ext}`;
+  };
+
+  // ------------------------------------------------------------------ start
+  function wire() {
+    $('#preset').addEventListener('change', () => {
+      const v = $('#preset').value;
+      if (v !== '__file__') choosePreset(v);
+    });
+    $('#upload-button').addEventListener('click', () => $('#upload-system').click());
+    $('#upload-system').addEventListener('change', () => {
+      const file = $('#upload-system').files[0];
+      if (file) uploadFile(file);
+      $('#upload-system').value = '';
+    });
+    $('#download-system').addEventListener('click', () => {
+      const system = currentSystem(true);
+      if (!system) return setErrors('upload', [{ key: 'system', msg: 'fix the highlighted input first' }]);
+      saveFile(`${(system.name || 'stage').replace(/[^A-Za-z0-9_-]+/g, '_')}.json`, JSON.stringify(system, null, 2) + '\n', 'application/json');
+    });
+    $('#export-csv').addEventListener('click', () => {
+      if (state.sweep) saveFile(exportName('csv'), sweepCsv(state.sweep, state.sweepBody), 'text/csv');
+    });
+    $('#export-json').addEventListener('click', () => {
+      if (state.sweep) saveFile(exportName('json'), JSON.stringify({ ...state.sweep, request: state.sweepBody }, null, 1) + '\n', 'application/json');
+    });
+    const tbody = $('#mode-table tbody');
+    tbody.addEventListener('click', (ev) => {
+      const tr = ev.target.closest('tr[data-index]');
+      if (tr) selectMode(Number(tr.dataset.index), true);
+    });
+    tbody.addEventListener('keydown', (ev) => {
+      const tr = ev.target.closest('tr[data-index]');
+      if (!tr) return;
+      let target = null;
+      if (ev.key === 'ArrowDown') target = tr.nextElementSibling;
+      else if (ev.key === 'ArrowUp') target = tr.previousElementSibling;
+      else if (ev.key === 'Home') target = tbody.firstElementChild;
+      else if (ev.key === 'End') target = tbody.lastElementChild;
+      else if (ev.key === 'Enter' || ev.key === ' ') target = tr;
+      if (!target) return;
+      ev.preventDefault();
+      selectMode(Number(target.dataset.index), true);
+    });
+    $('#show-operating').addEventListener('click', () => {
+      if (!Number.isFinite(state.th.f)) return;
+      markMode(null, false);
+      $('#viewer-sub').textContent = `operating shape at ${sig(state.th.f, 5)} Hz`;
+      sendViewer({ view: 'operating', f_mesh_hz: state.th.f });
+    });
+  }
+
+  function wirePlotClicks() {
+    const div = $('#sweep-plot');
+    div.on('plotly_click', (ev) => {
+      const x = ev.points && ev.points[0] && ev.points[0].x;
+      if (!Number.isFinite(x)) return;
+      const f = Number(x.toPrecision(6));
+      $('#th-frequency').value = inputText(f);
+      state.th.f = f;
+      clearLocal('thF');
+      changed('thF', null);
+    });
+  }
+
+  // Requests start before plotly.js has been parsed; drawing waits for it.
+  const presetsP = api('/api/presets');
+  const firstP = api('/api/presets/reference');
+
+  async function start() {
+    buildControls();
+    wire();
+    for (const id of ['panel-df', 'panel-peaks', 'panel-time', 'panel-peak']) observer.observe(document.getElementById(id));
+    probeViewer();
+    try {
+      const [presets, first] = await Promise.all([presetsP, firstP]);
+      $('#preset').innerHTML = presets
+        .map((p) => `<option value="${esc(p.name)}" title="${esc(p.description)}"${p.name === 'reference' ? ' selected' : ''}>${esc(p.name.replace(/_/g, ' '))} · ${p.gears} gears</option>`)
+        .join('');
+      await loadSystem(first, 'reference'); // the first requests run while plotly.js is parsed
+      await plotlyReady;
+      if (!window.Plotly) throw new Error('plotly.js did not load');
+      // the sweep plot exists after its first draw; then wire its click
+      const waitPlot = async () => {
+        for (let i = 0; i < 600 && !$('#sweep-plot').on; i++) await sleep(50);
+        if ($('#sweep-plot').on) wirePlotClicks();
+      };
+      waitPlot();
+      hook.ready = true;
+    } catch (err) {
+      $('#status-text').textContent = 'cannot start: ' + err.message;
+      $('#status-dot').className = 'dot err';
+    }
+  }
+  start();
+})();

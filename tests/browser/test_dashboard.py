@@ -1,0 +1,448 @@
+"""The dashboard at ``/`` in a real browser (Debian's chromium through playwright), against a live app.
+
+Each test opens its own page and closes it; every wait has a time limit.  Expectations come from
+outside the page: the API answered directly (httpx) and facts of the seed document (Table 2, the
+exact suppression of y2 under a symmetric load).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+WAIT_MS = 30_000  # the longest any single wait may take
+VIEWPORT = {"width": 1440, "height": 900}
+DEFAULT_OUTPUTS = ["z2", "u2", "y2", "wy2"]
+#: The seed document's Table 2, first four frequencies (Hz).
+TABLE2_START = [0.0, 612.1, 891.5, 1019.9]
+
+#: Answers the browser logs as console errors although nothing is wrong: the viewer is optional.
+OPTIONAL_PATHS = ("/viewer/", "/api/viewer/state")
+
+
+@dataclass
+class Dashboard:
+    page: Any
+    console_errors: list[str] = field(default_factory=list)
+    page_errors: list[str] = field(default_factory=list)
+
+    def hook(self, expression: str) -> Any:
+        return self.page.evaluate(f"() => window.helidyn.{expression}")
+
+    def wait(self, condition: str) -> None:
+        self.page.wait_for_function(
+            f"() => {{ const h = window.helidyn; return !!(h && ({condition})); }}", timeout=WAIT_MS
+        )
+
+    def wait_render_after(self, count: int, condition: str = "true") -> None:
+        """Wait until the sweep plot was drawn again (after ``count`` draws) and ``condition`` holds."""
+        self.wait(f"h.renderCount > {count} && ({condition})")
+
+    def traces(self) -> dict[str, dict[str, Any]]:
+        data = self.page.evaluate(
+            "() => document.getElementById('sweep-plot').data"
+            ".map(t => ({name: t.name, x: Array.from(t.x), y: Array.from(t.y)}))"
+        )
+        return {trace["name"]: trace for trace in data}
+
+    def trace_of(self, dof: str) -> dict[str, Any]:
+        matches = [t for name, t in self.traces().items() if name.split()[0] == dof]
+        assert len(matches) == 1, f"one trace named after {dof}: {list(self.traces())}"
+        return matches[0]
+
+    def set_value(self, selector: str, value: str) -> None:
+        self.page.fill(selector, value)
+
+    def until(self, predicate: Callable[[], bool], what: str) -> None:
+        """Poll a Python-side condition (route handlers run while playwright waits), bounded."""
+        deadline = time.monotonic() + WAIT_MS / 1000
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.page.wait_for_timeout(20)
+
+
+def unexpected(errors: list[str]) -> list[str]:
+    return [e for e in errors if not any(path in e for path in OPTIONAL_PATHS)]
+
+
+@pytest.fixture
+def api(live_url: str) -> Iterator[httpx.Client]:
+    with httpx.Client(base_url=live_url, timeout=WAIT_MS / 1000) as client:
+        yield client
+
+
+@pytest.fixture
+def reference(api: httpx.Client) -> dict[str, Any]:
+    answer = api.get("/api/presets/reference")
+    answer.raise_for_status()
+    return answer.json()
+
+
+@pytest.fixture
+def dashboard(browser: Any, live_url: str) -> Iterator[Dashboard]:
+    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    page = context.new_page()
+    page.set_default_timeout(WAIT_MS)
+    board = Dashboard(page)
+
+    def on_console(message: Any) -> None:
+        if message.type == "error":
+            board.console_errors.append(f"{message.text} @ {message.location.get('url', '')}")
+
+    page.on("console", on_console)
+    page.on("pageerror", lambda error: board.page_errors.append(str(error)))
+    try:
+        page.goto(live_url + "/", timeout=WAIT_MS)
+        board.wait("h.ready && h.renderCount > 0 && h.renders.modes > 0")
+        yield board
+    finally:
+        page.close()
+        context.close()
+
+
+def sweep_body(system: dict[str, Any], asymmetry: float) -> dict[str, Any]:
+    """What the page asks for with its default settings (an independent statement of them)."""
+    return {
+        "system": system,
+        "f_min_hz": 10.0,
+        "f_max_hz": 5000.0,
+        "n_points": 500,
+        "outputs": DEFAULT_OUTPUTS,
+        "asymmetry": asymmetry,
+    }
+
+
+def api_sweep(api: httpx.Client, body: dict[str, Any]) -> dict[str, Any]:
+    answer = api.post("/api/sweep", json=body)
+    assert answer.status_code == 200, answer.text
+    return answer.json()
+
+
+# --------------------------------------------------------------------------- loading
+def test_page_loads_with_data_and_no_console_errors(
+    dashboard: Dashboard, api: httpx.Client, reference: dict[str, Any]
+) -> None:
+    board = dashboard
+    board.wait("h.inFlight() === 0 && h.renders.time > 0 && h.renders.peak > 0")
+    assert unexpected(board.console_errors) == []
+    assert board.page_errors == []
+
+    traces = board.traces()
+    assert len(traces) == len(DEFAULT_OUTPUTS)
+    expected = api_sweep(api, sweep_body(reference, 0.0))
+    for dof in DEFAULT_OUTPUTS:
+        trace = board.trace_of(dof)
+        assert trace["x"] == expected["frequency_hz"]
+        assert trace["y"] == pytest.approx([v * 1e6 for v in expected["rms_m"][dof]], rel=1e-12, abs=0)
+    # non-zero data: the symmetric load drives z2 and u2 by micrometres (seed Figure 1)
+    assert max(board.trace_of("z2")["y"]) > 1.0
+    assert max(board.trace_of("u2")["y"]) > 1.0
+
+    # the mode table is the seed's Table 2
+    cells = board.page.eval_on_selector_all(
+        "#mode-table tbody tr", "rows => rows.map(r => Array.from(r.cells).map(c => c.textContent.trim()))"
+    )
+    assert len(cells) == 18
+    assert [float(row[1]) for row in cells[:4]] == TABLE2_START
+    assert cells[1][2:4] == ["A", "mesh"]
+
+
+def test_viewer_panel_follows_the_viewer_page(dashboard: Dashboard, api: httpx.Client) -> None:
+    board = dashboard
+    status = api.get("/viewer/").status_code
+    board.wait("h.viewer !== null")
+    hidden = board.page.evaluate("() => document.getElementById('viewer-panel').hidden")
+    if status != 200:  # 404: no viewer; 503: switched off
+        assert hidden, f"the viewer panel must be hidden while /viewer/ answers {status}"
+    else:
+        assert not hidden
+        assert board.page.get_attribute("#viewer-frame", "src") == "/viewer/"
+
+
+# --------------------------------------------------------------------------- the asymmetry
+def test_asymmetry_slider_switches_y2_on_and_off(dashboard: Dashboard) -> None:
+    board = dashboard
+    # symmetric load: y2 is exactly zero in this model, round-off only (~1e-21 m)
+    assert board.hook("lastSweepRequest.asymmetry") == 0
+    assert max(abs(v) for v in board.trace_of("y2")["y"]) < 1e-9  # µm
+
+    count = board.hook("renderCount")
+    board.set_value("#asymmetry", "0.1")
+    board.wait_render_after(count, "h.lastSweepRequest.asymmetry === 0.1")
+    assert board.page.input_value("#asymmetry-num") == "0.1"
+    y2 = board.trace_of("y2")["y"]
+    # the seed's Figure 1 at e = 0.1: y2 peaks at 0.725 µm near 612 Hz; a 500-point grid sees a little less
+    assert 0.5 < max(y2) <= 0.73
+    assert sum(v > 0.01 for v in y2) > 100  # a curve, not a spike
+
+    count = board.hook("renderCount")
+    board.set_value("#asymmetry", "0")
+    board.wait_render_after(count, "h.lastSweepRequest.asymmetry === 0")
+    assert max(abs(v) for v in board.trace_of("y2")["y"]) < 1e-9
+    assert unexpected(board.console_errors) == []
+
+
+def test_keyboard_steps_the_asymmetry(dashboard: Dashboard) -> None:
+    board = dashboard
+    board.page.focus("#asymmetry")
+    for step in range(1, 4):
+        count = board.hook("renderCount")
+        board.page.keyboard.press("ArrowRight")
+        board.wait_render_after(count, f"Math.abs(h.lastSweepRequest.asymmetry - {step / 100}) < 1e-12")
+    assert board.hook("lastRenderMs") > 0
+    assert max(board.trace_of("y2")["y"]) > 0.1
+
+
+def test_a_slow_answer_is_followed_by_the_latest_input_only(dashboard: Dashboard) -> None:
+    """Inputs made while an answer is slow coalesce: the latest one is drawn next, older ones never."""
+    board = dashboard
+    page = board.page
+    held: list[Any] = []
+
+    def hold_first(route: Any) -> None:
+        body = json.loads(route.request.post_data or "{}")
+        if body.get("asymmetry") == 0.2 and not held:
+            held.append(route)  # answered only when the test says so
+        else:
+            route.continue_()
+
+    page.route("**/api/sweep", hold_first)
+    try:
+        log_start = len(board.hook("renderLog"))
+        board.set_value("#asymmetry", "0.2")
+        board.until(lambda: bool(held), "the request for e = 0.2")
+        for value in ("0.3", "0.35", "0.4"):
+            board.set_value("#asymmetry", value)
+        page.wait_for_timeout(150)
+        assert len(board.hook("renderLog")) == log_start  # nothing drawn while the answer is held
+        held[0].continue_()
+        board.wait("h.lastSweepRequest.asymmetry === 0.4 && h.inFlight() === 0")
+    finally:
+        page.unroute("**/api/sweep")
+    log = board.hook("renderLog")[log_start:]
+    assert [entry["asymmetry"] for entry in log] == [0.2, 0.4]
+    assert [entry["seq"] for entry in log] == sorted({entry["seq"] for entry in log})
+    assert page.input_value("#asymmetry-num") == "0.4"
+
+
+# --------------------------------------------------------------------------- input errors
+@pytest.mark.parametrize(
+    ("control", "bad", "good", "field_name"),
+    [
+        ("damping-ratio", "-0.1", "0.02", "damping_ratio"),
+        ("helix-angle", "70", "30", "helix_angle_deg"),
+    ],
+)
+def test_invalid_input_shows_the_api_message_beside_its_control(
+    dashboard: Dashboard,
+    api: httpx.Client,
+    reference: dict[str, Any],
+    control: str,
+    bad: str,
+    good: str,
+    field_name: str,
+) -> None:
+    board = dashboard
+    page = board.page
+    # the API's own answer to the same mistake
+    system = {**reference, field_name: float(bad)}
+    answer = api.post("/api/sweep", json=sweep_body(system, 0.0))
+    assert answer.status_code == 422
+    (item,) = answer.json()["detail"]
+    assert item["loc"] == ["body", "system", field_name]
+
+    board.set_value(f"#{control}-num", bad)
+    page.wait_for_function(
+        "([id, msg]) => document.getElementById(id).textContent.includes(msg)",
+        arg=[f"{control}-error", item["msg"]],
+        timeout=WAIT_MS,
+    )
+    assert page.get_attribute(f"#{control}-num", "aria-invalid") == "true"
+    # beside its control: inside the control's own field, and no other control shows it
+    assert page.eval_on_selector(f"#{control}-error", "e => e.closest('.field').id") == f"{control}-field"
+    others = page.eval_on_selector_all(
+        ".field-error",
+        "(els, id) => els.filter(e => e.id !== id && e.textContent.trim()).map(e => e.id)",
+        f"{control}-error",
+    )
+    assert others == []
+
+    # the page keeps working: fix it, the error goes and the plot follows the next change
+    count = board.hook("renderCount")
+    board.set_value(f"#{control}-num", good)
+    board.wait_render_after(count, f"document.getElementById('{control}-error').textContent === ''")
+    assert page.get_attribute(f"#{control}-num", "aria-invalid") is None
+    count = board.hook("renderCount")
+    board.set_value("#asymmetry", "0.1")
+    board.wait_render_after(count, "h.lastSweepRequest.asymmetry === 0.1")
+    assert max(board.trace_of("y2")["y"]) > 0.1
+    assert board.page_errors == []
+    # the only console errors are the API's 422 answers (the browser logs them) and the optional viewer
+    assert all("422" in e for e in unexpected(board.console_errors))
+
+
+def test_a_field_that_is_not_a_number_is_flagged_locally(dashboard: Dashboard) -> None:
+    board = dashboard
+    page = board.page
+    board.set_value("#input-torque-num", "")
+    page.wait_for_function("() => document.getElementById('input-torque-error').textContent !== ''", timeout=WAIT_MS)
+    count = board.hook("renderCount")
+    board.set_value("#input-torque-num", "1000")
+    board.wait_render_after(count, "h.lastSweepRequest.system.gears.some(g => g.torque_nm === 1000)")
+    assert page.text_content("#input-torque-error") == ""
+
+
+# --------------------------------------------------------------------------- exports
+def test_csv_and_json_exports_equal_the_api(
+    dashboard: Dashboard, api: httpx.Client, reference: dict[str, Any], tmp_path: Path
+) -> None:
+    board = dashboard
+    page = board.page
+    count = board.hook("renderCount")
+    board.set_value("#asymmetry", "0.1")
+    board.wait_render_after(count, "h.lastSweepRequest.asymmetry === 0.1")
+
+    body = sweep_body(reference, 0.1)
+    assert board.hook("lastSweepRequest") == body  # the page asked what the test asks
+    expected = api_sweep(api, body)
+
+    with page.expect_download(timeout=WAIT_MS) as info:
+        page.click("#export-csv")
+    path = tmp_path / "sweep.csv"
+    info.value.save_as(path)
+    rows = list(csv.reader(io.StringIO(path.read_text(encoding="utf-8"))))
+    header, values = rows[0], rows[1:]
+    meshes = list(expected["dynamic_factor"])
+    assert header == [
+        "frequency_hz",
+        *(f"rms_{d}_m" for d in DEFAULT_OUTPUTS),
+        *(f"dynamic_factor_{m}" for m in meshes),
+        *(f"dte_rms_{m}_m" for m in meshes),
+        *(f"mesh_force_rms_{m}_n" for m in meshes),
+    ]
+    assert len(values) == len(expected["frequency_hz"]) == 500
+    columns = [
+        expected["frequency_hz"],
+        *(expected["rms_m"][d] for d in DEFAULT_OUTPUTS),
+        *(expected["dynamic_factor"][m] for m in meshes),
+        *(expected["dte_rms_m"][m] for m in meshes),
+        *(expected["mesh_force_rms_n"][m] for m in meshes),
+    ]
+    for i, row in enumerate(values):
+        for j, cell in enumerate(row):
+            want = columns[j][i]
+            if want is None:
+                assert cell == ""
+            else:
+                assert float(cell) == want, (header[j], i, cell, want)  # exact: shortest round-trip text
+    assert any(float(v) > 0 for v in (row[3] for row in values))  # y2 is there under asymmetry
+
+    with page.expect_download(timeout=WAIT_MS) as info:
+        page.click("#export-json")
+    path = tmp_path / "sweep.json"
+    info.value.save_as(path)
+    exported = json.loads(path.read_text(encoding="utf-8"))
+    assert exported.pop("request") == body
+    assert exported == expected
+
+
+# --------------------------------------------------------------------------- systems
+def test_download_and_upload_of_the_system(
+    dashboard: Dashboard, api: httpx.Client, reference: dict[str, Any], tmp_path: Path
+) -> None:
+    board = dashboard
+    page = board.page
+    count = board.hook("renderCount")
+    board.set_value("#asymmetry", "0.2")
+    board.set_value("#damping-ratio-num", "0.03")
+    board.wait_render_after(
+        count, "h.lastSweepRequest.asymmetry === 0.2 && h.lastSweepRequest.system.damping_ratio === 0.03"
+    )
+
+    with page.expect_download(timeout=WAIT_MS) as info:
+        page.click("#download-system")
+    path = tmp_path / "stage.json"
+    info.value.save_as(path)
+    saved = json.loads(path.read_text(encoding="utf-8"))
+    # the system schema in SI units, the asymmetry applied to the second input's torque
+    assert api.post("/api/system/check", json={"system": saved}).status_code == 200
+    assert saved["damping_ratio"] == 0.03
+    torques = {g["name"]: g["torque_nm"] for g in saved["gears"]}
+    assert torques["1"] == 1130.0
+    assert torques["3"] == pytest.approx(0.8 * 1130.0, rel=1e-12)
+    assert saved["gears"][0]["support_stiffness_n_per_m"] == reference["gears"][0]["support_stiffness_n_per_m"]
+
+    # back in, after a reset to the preset: the controls show the file again
+    page.select_option("#preset", "three_pinion")
+    board.wait("h.lastSweepRequest && !('asymmetry' in h.lastSweepRequest)")
+    count = board.hook("renderCount")
+    page.set_input_files("#upload-system", str(path))
+    board.wait_render_after(count, "h.lastSweepRequest.asymmetry === 0.2")
+    assert page.input_value("#asymmetry-num") == "0.2"
+    assert page.input_value("#damping-ratio-num") == "0.03"
+    assert board.hook("lastSweepRequest.system.damping_ratio") == 0.03
+
+    # an invalid file is refused with the API's message; the current system stays
+    bad = json.loads(path.read_text(encoding="utf-8"))
+    bad["gears"][1]["mass_kg"] = -1.0
+    bad_path = tmp_path / "bad.json"
+    bad_path.write_text(json.dumps(bad), encoding="utf-8")
+    message = api.post("/api/system/check", json={"system": bad}).json()["detail"][0]["msg"]
+    page.set_input_files("#upload-system", str(bad_path))
+    page.wait_for_function(
+        "msg => document.getElementById('system-error').textContent.includes(msg)", arg=message, timeout=WAIT_MS
+    )
+    assert board.hook("lastSweepRequest.system.gears[1].mass_kg") > 0
+
+
+def test_three_pinion_preset_has_no_asymmetry(dashboard: Dashboard) -> None:
+    board = dashboard
+    page = board.page
+    count = board.hook("renderCount")
+    page.select_option("#preset", "three_pinion")
+    board.wait_render_after(count, "h.lastSweepRequest.system.name === 'three_pinion'")
+    assert page.is_disabled("#asymmetry")
+    assert "asymmetry" not in board.hook("lastSweepRequest")
+    board.wait("h.renders.modes > 1")
+    rows = page.eval_on_selector_all("#mode-table tbody tr", "rows => rows.length")
+    assert rows == 24  # 4 gears x 6 DOF
+    assert unexpected(board.console_errors) == []
+
+
+# --------------------------------------------------------------------------- the viewer contract
+def test_choosing_a_mode_tells_the_viewer(dashboard: Dashboard, reference: dict[str, Any]) -> None:
+    board = dashboard
+    page = board.page
+    posted: list[dict[str, Any]] = []
+
+    def capture(route: Any) -> None:
+        posted.append(json.loads(route.request.post_data or "{}"))
+        route.fulfill(status=404, content_type="application/json", body='{"detail": "Not Found"}')
+
+    page.route("**/api/viewer/state", capture)
+    try:
+        page.click("#mode-table tbody tr[data-index='10']")
+        board.until(lambda: bool(posted), "POST /api/viewer/state")
+        assert posted[-1] == {"system": reference, "asymmetry": 0, "view": "mode", "mode_index": 10}
+        assert page.get_attribute("#mode-table tbody tr[data-index='10']", "aria-selected") == "true"
+
+        # keyboard: the next row
+        page.keyboard.press("ArrowDown")
+        board.until(lambda: posted[-1].get("mode_index") == 11, "the next mode")
+
+        page.evaluate("() => document.getElementById('viewer-panel').hidden = false")
+        page.click("#show-operating")
+        board.until(lambda: posted[-1].get("view") == "operating", "the operating view")
+        assert posted[-1] == {"system": reference, "asymmetry": 0, "view": "operating", "f_mesh_hz": 2160}
+    finally:
+        page.unroute("**/api/viewer/state")
+    assert board.page_errors == []
