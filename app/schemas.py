@@ -152,6 +152,34 @@ class StabilityRequest(AnalysisRequest):
     steps_per_period: int = Field(32, ge=16, le=1024, description="Least integration steps per mesh period.")
 
 
+class StudyRequest(AnalysisRequest):
+    """One-parameter study: modes tracked by MAC, optionally the response peaks."""
+
+    parameter: str = Field(
+        description="helix_angle_deg, asymmetry, input_torque_nm, damping_ratio, mean_stiffness_n_per_m, "
+        "stiffness_amplitude_n_per_m, ka_over_km, te_amplitude_m, support_stiffness_n_per_m.x|y|z|wx|wy|u, "
+        "support_scale, gears.<name>.<field>, meshes.<index>.<field> (e.g. meshes.1.phase_deg).",
+        examples=["helix_angle_deg"],
+    )
+    values: list[Number] = Field(min_length=1, max_length=200, description="Parameter values, in order.")
+    analyses: list[Literal["modes", "peaks"]] = Field(default_factory=lambda: ["modes"], max_length=2)
+    f_min_hz: Number = Field(10.0, description="Sweep for peaks: lowest mesh frequency, Hz.")
+    f_max_hz: Number = Field(5000.0, description="Sweep for peaks: highest mesh frequency, Hz.")
+    n_points: int = Field(300, ge=1, le=5000, description="Sweep for peaks: number of frequencies.")
+    outputs: list[str] | None = Field(None, max_length=600, description="DOFs for peaks.")
+
+
+class CampbellRequest(AnalysisRequest):
+    """Campbell diagram over an input-speed range (needs `teeth` on every gear)."""
+
+    speed_min_rpm: Number = Field(100.0, description="Lowest input (first pinion) speed, rpm (> 0).")
+    speed_max_rpm: Number = Field(8000.0, description="Highest input speed, rpm.")
+    orders: list[int] = Field(
+        default_factory=lambda: [1, 2, 3], min_length=1, max_length=20, description="Mesh orders 1..20."
+    )
+    n_points: int = Field(200, ge=2, le=5000, description="Speed points of the order lines.")
+
+
 # ----------------------------------------------------------------------------- responses
 class Health(BaseModel):
     status: Literal["ok"]
@@ -226,6 +254,41 @@ class StabilityResponse(BaseModel):
     spectral_radius: list[list[float]] = Field(description="One row per ka/km; > 1 means parametrically unstable.")
     tongues: list[TongueModel]
     candidates: list[CandidateModel]
+
+
+class StudyResponse(BaseModel):
+    parameter: str
+    values: list[float]
+    frequencies_hz: list[list[float]] = Field(description="Per value, the modes tracked by MAC from the first value.")
+    sorted_frequencies_hz: list[list[float]]
+    mac: list[list[float]]
+    symmetry: list[list[Literal["A", "B"] | None]]
+    kind: list[list[str]]
+    peak_rms_m: dict[str, list[float | None]]
+    peak_frequency_hz: dict[str, list[float | None]]
+    max_dynamic_factor: dict[str, list[float | None]]
+
+
+class CrossingModel(BaseModel):
+    source: str
+    order: int
+    speed_rpm: float
+    frequency_hz: float
+    mode_index: int
+    symmetry: Literal["A", "B"] | None
+    kind: str
+    mesh_energy_fraction: float
+    excitation_n: float = Field(description="RMS mesh force this mode carries at that order there, N.")
+
+
+class CampbellResponse(BaseModel):
+    speed_rpm: list[float]
+    natural_frequencies_hz: list[float]
+    symmetry: list[Literal["A", "B"] | None]
+    kind: list[str]
+    mesh_order_hz: dict[str, list[float]]
+    shaft_order_hz: dict[str, list[float]]
+    crossings: list[CrossingModel]
 
 
 class StaticResponseModel(BaseModel):

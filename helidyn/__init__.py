@@ -2,10 +2,14 @@
 
 from .errors import ConvergenceError, HelidynError, ModelError
 from .modal import ModalResult, modal_analysis
+from .parameters import PARAMETERS as STUDY_PARAMETERS
+from .parameters import apply_parameter, apply_parameters
+from .phasing import mesh_phases_deg, with_tooth_phasing
 from .presets import PRESETS, four_pinion_stage, preset, reference_stage, three_pinion_stage
 from .response import ForcedResponse, StaticResponse, TimeHistory, forced_response, static_response
 from .simulate import simulate
 from .stability import StabilityMap, floquet_stability
+from .studies import CampbellDiagram, StudyResult, campbell, study
 from .system import COORDINATES, Gear, GearSystem, Mesh, SupportStiffness
 
 __version__ = "0.1.0"
@@ -13,6 +17,8 @@ __version__ = "0.1.0"
 __all__ = [
     "COORDINATES",
     "PRESETS",
+    "STUDY_PARAMETERS",
+    "CampbellDiagram",
     "ConvergenceError",
     "ForcedResponse",
     "Gear",
@@ -23,16 +29,23 @@ __all__ = [
     "ModelError",
     "StabilityMap",
     "StaticResponse",
+    "StudyResult",
     "SupportStiffness",
     "TimeHistory",
     "__version__",
+    "apply_parameter",
+    "apply_parameters",
+    "campbell",
     "floquet_stability",
     "forced_response",
     "four_pinion_stage",
+    "mesh_phases_deg",
     "modal_analysis",
     "preset",
     "reference_stage",
     "simulate",
     "static_response",
+    "study",
     "three_pinion_stage",
+    "with_tooth_phasing",
 ]

@@ -34,6 +34,7 @@ from .response import (
 )
 from .simulate import simulate
 from .stability import floquet_stability
+from .studies import campbell, study
 from .system import GearSystem
 
 __all__ = ["main"]
@@ -258,6 +259,52 @@ def _cmd_stability(args: argparse.Namespace, out: TextIO) -> None:
         )
 
 
+def _cmd_study(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    values = _float_list(args.values, "values")
+    analyses = [a.strip() for a in args.analyses.split(",") if a.strip()]
+    outputs = _outputs(args.outputs, system, default_outputs(system))
+    frequencies = _sweep_frequencies(args) if "peaks" in analyses else None
+    result = study(system, args.parameter, values, analyses=analyses, frequencies_hz=frequencies, outputs=outputs)
+    if args.json:
+        _print_json(result.to_dict(), out)
+        return
+    mesh_modes = [i for i, kind in enumerate(result.kind[0]) if kind == "mesh"]
+    header = f"{args.parameter:>24}  " + "  ".join(
+        f"mode {i + 1:>2} ({result.symmetry[0][i] or '-'})" for i in mesh_modes
+    )
+    out.write("frequencies (Hz) of the mesh modes, tracked by MAC\n" + header + "\n")
+    for row, value in enumerate(result.values):
+        out.write(f"{value:>24.6g}  " + "  ".join(f"{result.frequencies_hz[row, i]:>12.1f}" for i in mesh_modes) + "\n")
+    if result.peak_rms_m:
+        out.write("\npeak RMS (µm) and where (Hz)\n")
+        for row, value in enumerate(result.values):
+            cells = "  ".join(
+                f"{name} {result.peak_rms_m[name][row] * _UM:.4g} @ {result.peak_frequency_hz[name][row]:.0f}"
+                for name in outputs
+            )
+            out.write(f"{value:>24.6g}  {cells}\n")
+
+
+def _cmd_campbell(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    orders = [int(k) for k in _float_list(args.orders, "orders")]
+    diagram = campbell(system, args.speed_min, args.speed_max, orders=orders)
+    if args.json:
+        _print_json(diagram.to_dict(), out)
+        return
+    out.write(f"crossings over {args.speed_min:g}-{args.speed_max:g} rpm (input speed), most excited first\n")
+    out.write(
+        f"{'source':>10} {'order':>5} {'rpm':>9} {'f (Hz)':>9} {'mode':>4} {'class':>5} {'kind':<7} "
+        f"{'mesh E':>7}  excitation\n"
+    )
+    for c in diagram.crossings[: args.top]:
+        out.write(
+            f"{c.source:>10} {c.order:>5} {c.speed_rpm:>9.0f} {c.frequency_hz:>9.1f} {c.mode_index + 1:>4} "
+            f"{c.symmetry or '-':>5} {c.kind:<7} {100 * c.mesh_energy_fraction:>6.1f}%  {c.excitation_n:.4g} N\n"
+        )
+
+
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> None:
     system = preset("reference")
     out.write(f"helidyn {__version__}: the reference stage (seed document, Table 1)\n\n")
@@ -342,6 +389,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=32, help="least integration steps per period (default 32)")
     p.add_argument("--json", action="store_true", help="JSON output")
     p.set_defaults(run=_cmd_stability)
+
+    p = commands.add_parser("study", help="vary one parameter: modes tracked by MAC, response peaks")
+    _add_system_arguments(p)
+    p.add_argument("--parameter", required=True, help="e.g. helix_angle_deg, asymmetry, support_stiffness_n_per_m.y")
+    p.add_argument("--values", required=True, metavar="V1,V2,...", help="parameter values, in order")
+    p.add_argument("--analyses", default="modes", help="modes and/or peaks (default modes)")
+    p.add_argument("--f-min", type=float, default=10.0, help="sweep for peaks: lowest mesh frequency, Hz")
+    p.add_argument("--f-max", type=float, default=5000.0, help="sweep for peaks: highest mesh frequency, Hz")
+    p.add_argument("--points", type=int, default=500, help="sweep for peaks: number of frequencies")
+    p.add_argument("--frequencies", metavar="F1,F2,...", help="sweep for peaks: explicit mesh frequencies")
+    p.add_argument("--outputs", metavar="DOFS", help="DOFs for peaks (default z2,u2,y2,wy2)")
+    p.add_argument("--json", action="store_true", help="JSON output")
+    p.set_defaults(run=_cmd_study)
+
+    p = commands.add_parser("campbell", help="Campbell diagram: mesh and shaft orders against the modes")
+    _add_system_arguments(p)
+    p.add_argument("--speed-min", type=float, default=100.0, help="lowest input speed, rpm (default 100)")
+    p.add_argument("--speed-max", type=float, default=8000.0, help="highest input speed, rpm (default 8000)")
+    p.add_argument("--orders", default="1,2,3", help="mesh orders (default 1,2,3)")
+    p.add_argument("--top", type=int, default=15, help="crossings to list (default 15)")
+    p.add_argument("--json", action="store_true", help="JSON output")
+    p.set_defaults(run=_cmd_campbell)
 
     p = commands.add_parser("serve", help="start the web app: REST API, docs, dashboard")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1, loopback only)")

@@ -12,6 +12,8 @@ from helidyn import ModelError
 from helidyn.response import as_frequencies, default_outputs, linear_frequencies
 
 from ..schemas import (
+    CampbellRequest,
+    CampbellResponse,
     ErrorResponse,
     ModesRequest,
     ModesResponse,
@@ -19,6 +21,8 @@ from ..schemas import (
     StabilityResponse,
     StaticRequest,
     StaticResponseModel,
+    StudyRequest,
+    StudyResponse,
     SweepRequest,
     SweepResponse,
     SystemCheckResponse,
@@ -158,6 +162,44 @@ async def stability(body: StabilityRequest, request: Request) -> JSONResponse:
             )
         result = helidyn.floquet_stability(system, frequencies, body.ka_ratios, steps_per_period=body.steps_per_period)
         return result.to_dict()
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/study", response_model=StudyResponse, responses=ERRORS, summary="One-parameter study")
+async def study(body: StudyRequest, request: Request) -> JSONResponse:
+    """Vary one parameter: natural frequencies with the modes tracked by MAC through crossings and veering,
+    and with `analyses` containing "peaks", the largest RMS per output and dynamic factor per mesh."""
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        frequencies = linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points)
+        if "peaks" in body.analyses and len(body.values) * body.n_points > 200_000:
+            raise ModelError("values × n_points must be at most 200000", field="n_points", value=body.n_points)
+        result = helidyn.study(
+            system,
+            body.parameter,
+            body.values,
+            analyses=body.analyses,
+            frequencies_hz=frequencies,
+            outputs=body.outputs,
+            progress=progress,
+        )
+        return result.to_dict()
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post("/campbell", response_model=CampbellResponse, responses=ERRORS, summary="Campbell diagram")
+async def campbell(body: CampbellRequest, request: Request) -> JSONResponse:
+    """Natural frequencies against input speed with mesh orders k·N·n/60 and shaft orders; the crossings,
+    ranked by the mesh force the crossing mode carries there (zero for modes no mesh excites)."""
+
+    def work(progress: Any) -> dict[str, Any]:
+        diagram = helidyn.campbell(
+            system_of(body), body.speed_min_rpm, body.speed_max_rpm, orders=body.orders, n_points=body.n_points
+        )
+        return diagram.to_dict()
 
     return JSONResponse(await computer(request).run(work))
 

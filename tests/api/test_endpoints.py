@@ -107,3 +107,24 @@ def test_openapi_documents_units(client: TestClient) -> None:
     assert "kg" in gear["mass_kg"]["description"] and "> 0" in gear["mass_kg"]["description"]
     assert set(schema["paths"]) >= {"/api/modes", "/api/sweep", "/api/time-history", "/api/static", "/api/health"}
     assert client.get("/docs").status_code == 200
+
+
+def test_stability_endpoint(client: TestClient) -> None:
+    body = client.post("/api/stability", json={"frequencies_hz": [4300.0, 5260.0], "ka_ratios": [0.025, 0.3]}).json()
+    direct = helidyn.floquet_stability(helidyn.reference_stage(), [4300.0, 5260.0], [0.025, 0.3])
+    assert body == direct.to_dict()
+    assert max(body["spectral_radius"][0]) < 1.0 < max(body["spectral_radius"][1])
+
+
+def test_study_endpoint(client: TestClient) -> None:
+    body = client.post("/api/study", json={"parameter": "helix_angle_deg", "values": [20.0, 30.0]}).json()
+    direct = helidyn.study(helidyn.reference_stage(), "helix_angle_deg", [20.0, 30.0])
+    assert body == direct.to_dict()
+    bad = client.post("/api/study", json={"parameter": "gears.9.mass_kg", "values": [1.0]})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["body", "parameter"]
+
+
+def test_campbell_endpoint(client: TestClient) -> None:
+    body = client.post("/api/campbell", json={"speed_min_rpm": 500, "speed_max_rpm": 6000, "orders": [1, 2]}).json()
+    direct = helidyn.campbell(helidyn.reference_stage(), 500.0, 6000.0, orders=[1, 2])
+    assert body == direct.to_dict()

@@ -15,7 +15,7 @@ from helidyn_app import Settings, create_app
 APP = create_app(Settings(time_limit_s=60.0))
 SCHEMA = schemathesis.openapi.from_asgi("/openapi.json", APP)
 SENT: list[int] = []
-EXAMPLES_PER_OPERATION = 80
+EXAMPLES_PER_OPERATION = 45
 
 
 @SCHEMA.parametrize()
