@@ -40,7 +40,8 @@ CAMERA = {"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position
           "look_at": [0.0, 0.0, 0.0], "up_direction": [0.0, 0.0, 1.0]}
 async def main(url, protocol, seconds):
     count = size = 0
-    async with connect(url, subprotocols=[protocol], max_size=None, compression=None) as ws:
+    # Offers permessage-deflate like a browser does (uvicorn accepts it by default).
+    async with connect(url, subprotocols=[protocol], max_size=None) as ws:
         await ws.send(msgspec.msgpack.encode(CAMERA))
         end = time.monotonic() + seconds
         while time.monotonic() < end:

@@ -38,7 +38,9 @@ OPERATING_COLOURS = {
 }
 STEEL = (158, 163, 170)
 HOUSING = (110, 116, 126)
-TRAIL = (40, 40, 48)
+TRAIL = (200, 20, 60)
+#: Shadows cost much in software WebGL and the default lights cast none here.
+NO_SHADOWS: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
 _VIEW_LABELS = {"mode": "mode shape", "operating": "operating shape"}
 _COLOUR_LABELS = {"class": "Type A / B", "energy": "modal energy"}
 
@@ -79,6 +81,32 @@ def gear_colours(shown: Shown, colour_by: str) -> list[tuple[int, int, int]]:
     return [OPERATING_COLOURS[g.role] for g in gears]
 
 
+CAMERA_FOV = math.radians(45.0)
+#: Viewing direction (from the stage towards the camera): oblique, from the front and above.
+CAMERA_DIRECTION = np.array([0.6, -1.95, 1.6]) / np.linalg.norm([0.6, -1.95, 1.6])
+#: Below this page width viser puts its panel over the lower part of the page.
+NARROW_PX = 576
+
+
+def camera_pose(extent_m: float, width_px: int = 0, height_px: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Where the camera looks and stands to show a stage of radius ``extent_m``.
+
+    On narrow pages it stands further back and looks below the stage, so that the stage sits in
+    the upper part of the page, clear of the panel.
+    """
+    distance = 2.6 * extent_m
+    look_at = np.zeros(3)
+    if 0 < width_px < NARROW_PX:
+        distance *= 1.8
+        forward = -CAMERA_DIRECTION
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        screen_up = np.cross(right, forward)
+        half_height = distance * math.tan(CAMERA_FOV / 2)
+        look_at = look_at - 0.45 * half_height * screen_up
+    return look_at, look_at + distance * CAMERA_DIRECTION
+
+
 class ViewerScene:
     """Draws a :class:`ViewerModel` in a viser server and animates it in a thread of its own."""
 
@@ -88,7 +116,7 @@ class ViewerScene:
         self._geometry: StageGeometry | None = None
         self._frames: list[viser.FrameHandle] = []
         self._bodies: list[viser.MeshHandle] = []
-        self._nodes: list[Any] = []
+        self._root: Any = None
         self._trails: Any = None
         self._phase = 0.0
         self._dirty = threading.Event()
@@ -100,13 +128,12 @@ class ViewerScene:
         self.wall_s = 0.0
 
         server.gui.configure_theme(show_logo=False, show_share_button=False, control_width="small")
-        server.gui.main_panel.minimize()
         server.scene.configure_environment_map(hdri=None)
         server.scene.configure_default_lights(enabled=True, cast_shadow=False)
         server.scene.add_light_hemisphere("/light/sky", sky_color=(255, 255, 255), ground_color=(90, 90, 100))
         server.scene.world_axes.visible = False
         self._build_gui()
-        server.on_client_connect(self._client_changed)
+        server.on_client_connect(self._client_connected)
         server.on_client_disconnect(self._client_changed)
         model.listeners.append(self._model_changed)
         self._redraw(picture_changed=True)
@@ -120,6 +147,12 @@ class ViewerScene:
         if self._model_changed in self.model.listeners:
             self.model.listeners.remove(self._model_changed)
 
+    def _client_connected(self, client: Any) -> None:
+        self._client_changed(client)
+        geometry = self._geometry
+        if geometry is not None:
+            self._frame(client, geometry)
+
     def _client_changed(self, _: Any) -> None:
         with self.model.lock:
             self.model.clients = len(self.server.get_clients())
@@ -128,19 +161,22 @@ class ViewerScene:
     # ------------------------------------------------------------------ GUI
     def _build_gui(self) -> None:
         gui = self.server.gui
+        # Compact: a one-line caption and two folders, closed at first (narrow pages put the
+        # panel over the lower part of the view).
         self._caption = gui.add_markdown("")
-        with gui.add_folder("Show"):
+        with gui.add_folder("Show", expand_by_default=False):
+            self._details = gui.add_markdown("")
             self._view = gui.add_dropdown("View", options=tuple(_VIEW_LABELS.values()), initial_value="mode shape")
             self._mode = gui.add_dropdown("Mode", options=("-",))
             self._f_mesh = gui.add_number("Mesh freq. (Hz)", initial_value=2160.0, min=1.0, max=50000.0, step=10.0)
             self._asymmetry = gui.add_slider("Asymmetry", min=0.0, max=1.0, step=0.01, initial_value=0.0)
-        with gui.add_folder("Display"):
+        with gui.add_folder("Display", expand_by_default=False):
             self._playing = gui.add_checkbox("Play", initial_value=True)
-            self._amplitude = gui.add_slider("Amplitude", min=0.0, max=0.5, step=0.01, initial_value=0.08)
+            self._amplitude = gui.add_slider("Amplitude", min=0.0, max=0.5, step=0.01, initial_value=0.1)
             self._speed = gui.add_slider("Speed (cycles/s)", min=0.05, max=3.0, step=0.05, initial_value=0.5)
             self._colour = gui.add_dropdown("Colour", options=tuple(_COLOUR_LABELS.values()))
             self._trail_box = gui.add_checkbox("Trails", initial_value=False)
-        self._legend = gui.add_markdown("")
+            self._legend = gui.add_markdown("")
 
         picture: list[Any] = [self._view, self._mode, self._f_mesh, self._asymmetry]
         display: list[Any] = [self._playing, self._amplitude, self._speed, self._colour, self._trail_box]
@@ -216,7 +252,8 @@ class ViewerScene:
             _set(self._trail_box, settings.trails)
         finally:
             self._local.syncing = False
-        self._caption.content = f"**{shown.system.name}** · {shown.label()}"
+        self._caption.content = f"**{shown.system.name}** · {shown.short_label()}"
+        self._details.content = shown.label()
         if shown.view == "mode" and settings.colour_by == "energy":
             legend = "Colour: kinetic energy share (blue low, red high)."
         elif shown.view == "mode":
@@ -246,44 +283,63 @@ class ViewerScene:
 
     def _build_stage(self, geometry: StageGeometry) -> None:
         scene = self.server.scene
-        for node in self._nodes:
-            node.remove()
-        self._nodes, self._frames, self._bodies = [], [], []
-        root = scene.add_frame("/stage", show_axes=False)
-        self._nodes.append(root)
+        if self._root is not None:
+            self._root.remove()  # and everything under it
+        self._frames, self._bodies, self._trails = [], [], None
+        self._root = scene.add_frame("/stage", show_axes=False)
         for gear in geometry.gears:
             frame = scene.add_frame(f"/stage/gear-{gear.name}", show_axes=False, position=gear.centre_m)
             vertices, faces = gear_mesh(gear)
-            body = scene.add_mesh_simple(
-                f"/stage/gear-{gear.name}/body", vertices, faces, color=STEEL, flat_shading=False
-            )
+            body = scene.add_mesh_simple(f"/stage/gear-{gear.name}/body", vertices, faces, color=STEEL, **NO_SHADOWS)
             shaft_length = gear.face_width_m + 2 * self._bearing_offset(gear) + 0.02
             shaft_v, shaft_f = annulus_mesh(gear.shaft_radius_m, 0.0, shaft_length, segments=40)
-            scene.add_mesh_simple(f"/stage/gear-{gear.name}/shaft", shaft_v, shaft_f, color=STEEL)
+            scene.add_mesh_simple(f"/stage/gear-{gear.name}/shaft", shaft_v, shaft_f, color=STEEL, **NO_SHADOWS)
             self._frames.append(frame)
             self._bodies.append(body)
             # Bearings: fixed housings at both ends of the shaft (they do not move with the gear).
             ring_v, ring_f = annulus_mesh(1.7 * gear.shaft_radius_m, 1.02 * gear.shaft_radius_m, 0.018, segments=40)
             for side in (-1, 1):
                 z = side * self._bearing_offset(gear)
-                bearing = scene.add_mesh_simple(
+                scene.add_mesh_simple(
                     f"/stage/bearing-{gear.name}-{'front' if side > 0 else 'back'}",
                     ring_v,
                     ring_f,
                     color=HOUSING,
                     position=(gear.centre_m[0], gear.centre_m[1], z),
+                    **NO_SHADOWS,
                 )
-                self._nodes.append(bearing)
-        extent = geometry.extent_m
+        # A floor under the stage, for depth.
+        low = -max(self._bearing_offset(g) for g in geometry.gears) - 0.04
+        size = 2.6 * geometry.extent_m
+        scene.add_grid(
+            "/stage/floor",
+            width=size,
+            height=size,
+            cell_size=size / 13,
+            section_size=size / 2.6,
+            plane="xy",
+            position=(0.0, 0.0, low),
+            cell_color=(228, 230, 235),
+            section_color=(208, 212, 220),
+            shadow_opacity=0.0,
+        )
         camera = self.server.initial_camera
-        camera.look_at = (0.0, 0.0, 0.0)
-        camera.position = (0.8 * extent, -2.4 * extent, 2.0 * extent)
+        look_at, position = camera_pose(geometry.extent_m)
+        camera.look_at = look_at
+        camera.position = position
         camera.up = (0.0, 0.0, 1.0)
-        camera.fov = math.radians(45.0)
-        for client in self.server.get_clients().values():
-            client.camera.look_at = (0.0, 0.0, 0.0)
-            client.camera.position = tuple(camera.position)
+        camera.fov = CAMERA_FOV
         self._geometry = geometry
+        for client in self.server.get_clients().values():
+            self._frame(client, geometry)
+
+    @staticmethod
+    def _frame(client: Any, geometry: StageGeometry) -> None:
+        """Point a browser's camera at the stage, for the size of its page."""
+        camera = client.camera
+        look_at, position = camera_pose(geometry.extent_m, camera.image_width, camera.image_height)
+        camera.position = position  # (moves the look-at point along)
+        camera.look_at = look_at
 
     @staticmethod
     def _bearing_offset(gear: GearGeometry) -> float:
@@ -296,12 +352,14 @@ class ViewerScene:
         if not on:
             return
         gears = shown.geometry.gears
+        # The centre of the front face and four points on its tip circle.
+        angles = np.arange(4) * math.pi / 2 + math.pi / 4
         local = np.array(
             [
-                [
-                    [0.0, 0.0, g.face_width_m / 2 + 0.002],
-                    [0.0, g.tip_radius_m, g.face_width_m / 2 + 0.002],
-                    [g.tip_radius_m, 0.0, g.face_width_m / 2 + 0.002],
+                [[0.0, 0.0, g.face_width_m / 2 + 0.002]]
+                + [
+                    [g.tip_radius_m * math.cos(a), g.tip_radius_m * math.sin(a), g.face_width_m / 2 + 0.002]
+                    for a in angles
                 ]
                 for g in gears
             ]
@@ -312,7 +370,7 @@ class ViewerScene:
         end = np.roll(start, -1, axis=0)
         segments = np.stack([start, end], axis=2).reshape(-1, 2, 3)
         self._trails = self.server.scene.add_line_segments(
-            "/stage/trails", segments.astype(np.float32), colors=TRAIL, thickness=0.0012
+            "/stage/trails", segments.astype(np.float32), colors=TRAIL, thickness=2.5, thickness_units="screen"
         )
 
     # ------------------------------------------------------------------ animation

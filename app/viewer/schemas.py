@@ -29,7 +29,7 @@ class ViewerStateRequest(AnalysisRequest):
     amplitude: Number | None = Field(
         None,
         description="Largest displayed displacement (translation or r·θ of any gear) as a fraction of the "
-        "largest base radius, 0..0.5; default 0.08.",
+        "largest base radius, 0..0.5; default 0.1.",
     )
     speed: Number | None = Field(None, description="Animation cycles per second, 0.05..5; default 0.5.")
     playing: bool | None = Field(None, description="Animate (true) or hold the current pose (false).")

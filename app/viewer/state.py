@@ -28,7 +28,7 @@ MAX_F_MESH_HZ = 1.0e6
 
 @dataclass(frozen=True)
 class DisplaySettings:
-    amplitude: float = 0.08
+    amplitude: float = 0.1
     speed: float = 0.5
     playing: bool = True
     colour_by: str = "class"
@@ -89,6 +89,12 @@ class Shown:
 
     def scale(self, amplitude: float) -> float:
         return poses.display_scale(self.frames, amplitude, self.geometry.max_base_radius_m)
+
+    def short_label(self) -> str:
+        if self.view == "mode":
+            cls = f" · Type {self.symmetry}" if self.symmetry else ""
+            return f"mode {self.mode_index} · {self.frequency_hz:.1f} Hz{cls}"
+        return f"operating · {self.f_mesh_hz:g} Hz" + ("" if self.asymmetry is None else f" · e = {self.asymmetry:g}")
 
     def label(self) -> str:
         if self.view == "mode":

@@ -86,6 +86,10 @@ def open_viewer(page: Any, url: str) -> float:
     started = time.monotonic()
     page.goto(f"{url}/viewer/")
     page.wait_for_selector("canvas")
+    # Software WebGL gets a notice over the top-left corner: close it if it is there.
+    notice = page.locator(".mantine-Notification-closeButton")
+    if wait_until(lambda: notice.count() > 0, timeout_s=3.0):
+        notice.first.click(timeout=5000)
     assert wait_until(lambda: hue_count(pixels(page), CLASS_COLOURS["A"]) > MIN_GEAR_PIXELS), "no gears drawn"
     return time.monotonic() - started
 

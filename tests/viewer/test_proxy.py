@@ -6,6 +6,7 @@ import asyncio
 import socket
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 import pytest
@@ -44,7 +45,10 @@ async def _first_messages(url: str, protocol: str) -> tuple[str | None, int]:
 
 def test_websocket_proxy_passes_the_subprotocol_and_the_scene(viewer_url: str) -> None:
     protocol = f"viser-v{viser.__version__}"
-    chosen, received = asyncio.run(_first_messages(viewer_url.replace("http", "ws") + "/viewer", protocol))
+    url = viewer_url.replace("http", "ws") + "/viewer"
+    # In a thread of its own: playwright's sync API may hold an event loop in this one.
+    with ThreadPoolExecutor(1) as pool:
+        chosen, received = pool.submit(asyncio.run, _first_messages(url, protocol)).result(timeout=60)
     assert chosen == protocol
     assert received > 100_000  # the gear meshes arrive through the proxy, unlimited in size
 
