@@ -58,6 +58,14 @@ class GearModel(_Strict):
     face_width_m: Number | None = Field(None, description="Face width, m (> 0; geometry only).")
 
 
+class TEHarmonicModel(_Strict):
+    """A higher transmission-error harmonic A·sin(p·ωt + φ)."""
+
+    order: int = Field(ge=2, le=16, description="Harmonic order p, 2..16 (order 1 is te_amplitude_m).")
+    amplitude_m: Number = Field(description="Amplitude A, m (>= 0).")
+    phase_deg: Number = Field(0.0, description="Phase φ, degrees.")
+
+
 class MeshModel(_Strict):
     """A helical mesh: k(t) = km + ka·sin(ωt + φk), e(t) = E·sin(ωt + φe), ω = 2π·f_mesh."""
 
@@ -69,6 +77,9 @@ class MeshModel(_Strict):
     te_amplitude_m: Number = Field(0.0, description="Transmission-error amplitude E, m (>= 0).")
     stiffness_phase_deg: Number = Field(0.0, description="Phase φk of the stiffness variation, degrees.")
     te_phase_deg: Number = Field(0.0, description="Phase φe of the transmission error, degrees.")
+    te_harmonics: list[TEHarmonicModel] = Field(
+        default_factory=list, max_length=15, description="Higher transmission-error harmonics (distinct orders)."
+    )
 
 
 class SystemModel(_Strict):

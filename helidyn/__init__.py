@@ -10,7 +10,7 @@ from .response import ForcedResponse, StaticResponse, TimeHistory, forced_respon
 from .simulate import simulate
 from .stability import StabilityMap, floquet_stability
 from .studies import CampbellDiagram, StudyResult, campbell, study
-from .system import COORDINATES, Gear, GearSystem, Mesh, SupportStiffness
+from .system import COORDINATES, Gear, GearSystem, Mesh, SupportStiffness, TEHarmonic
 
 __version__ = "0.1.0"
 
@@ -31,6 +31,7 @@ __all__ = [
     "StaticResponse",
     "StudyResult",
     "SupportStiffness",
+    "TEHarmonic",
     "TimeHistory",
     "__version__",
     "apply_parameter",

@@ -37,6 +37,7 @@ __all__ = [
     "assemble",
     "check_supported",
     "mesh_vector",
+    "transmission_error",
 ]
 
 _FloatArray = np.ndarray
@@ -100,7 +101,10 @@ class Assembly:
     stiffness_amplitude, stiffness_phase_rad : ndarray, shape (n_mesh,)
         ka and φk per mesh.
     te_amplitude, te_phase_rad : ndarray, shape (n_mesh,)
-        E and φe per mesh.
+        E and φe per mesh (harmonic 1 of the transmission error).
+    te_coefficients : ndarray, shape (n_mesh, P + 1), complex
+        Coefficient of e^{+ipωt} of each mesh's e(t) for p = 0..P (p = 0 is 0):
+        ``e(t) = 2·Re Σ_p c_p e^{ipωt}``, so ``c_p = A_p e^{iφ_p} / 2i``.
     static_load : ndarray, shape (n,)
         Generalised static force from the torques.
     rigid_modes : ndarray, shape (n, n_rigid)
@@ -121,6 +125,7 @@ class Assembly:
     stiffness_phase_rad: _FloatArray
     te_amplitude: _FloatArray
     te_phase_rad: _FloatArray
+    te_coefficients: np.ndarray
     static_load: _FloatArray
     rigid_modes: _FloatArray
     elastic_basis: _FloatArray
@@ -168,6 +173,10 @@ class Assembly:
         omega2.setflags(write=False)
         shapes.setflags(write=False)
         return omega2, shapes
+
+    def transmission_error(self, phase: float | np.ndarray) -> np.ndarray:
+        """e(t) of every mesh at mesh-cycle phases ωt, shape (*phase.shape, n_mesh)."""
+        return transmission_error(self.te_coefficients, phase)
 
     def apply_symmetry(self, x: _FloatArray) -> _FloatArray:
         """``P x`` for the stage's 180° symmetry (rows of ``x`` are DOFs)."""
@@ -240,6 +249,26 @@ def _elastic_basis(mass_diag: _FloatArray, rigid: _FloatArray) -> _FloatArray:
     basis: _FloatArray = complement / sqrt_m[:, None]
     assert basis.shape == (n, n - rigid.shape[1])
     return basis
+
+
+def transmission_error(coefficients: np.ndarray, phase: float | np.ndarray) -> np.ndarray:
+    """``e = 2·Re Σ_p c_p e^{ip·phase}`` per mesh, for coefficients (n_mesh, P+1)."""
+    orders = np.arange(coefficients.shape[1])
+    waves = np.exp(1j * np.multiply.outer(np.asarray(phase, dtype=float), orders))
+    result: np.ndarray = 2.0 * np.real(waves @ coefficients.T)
+    return result
+
+
+def _te_coefficients(system: GearSystem) -> np.ndarray:
+    top = max([1, *(h.order for m in system.meshes for h in m.te_harmonics)])
+    coefficients = np.zeros((len(system.meshes), top + 1), dtype=complex)
+    for row, mesh in enumerate(system.meshes):
+        coefficients[row, 1] = mesh.te_amplitude_m * np.exp(1j * math.radians(mesh.te_phase_deg)) / 2j
+        for harmonic in mesh.te_harmonics:
+            coefficients[row, harmonic.order] = (
+                harmonic.amplitude_m * np.exp(1j * math.radians(harmonic.phase_deg)) / 2j
+            )
+    return coefficients
 
 
 def _static_load(system: GearSystem) -> _FloatArray:
@@ -343,6 +372,7 @@ def assemble(system: GearSystem) -> Assembly:
         stiffness_phase_rad=np.radians([m.stiffness_phase_deg for m in meshes]),
         te_amplitude=np.array([m.te_amplitude_m for m in meshes]),
         te_phase_rad=np.radians([m.te_phase_deg for m in meshes]),
+        te_coefficients=_te_coefficients(system),
         static_load=_static_load(system),
         rigid_modes=rigid,
         elastic_basis=basis,

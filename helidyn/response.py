@@ -243,8 +243,8 @@ class _Problem:
     static_passive: np.ndarray  # (n,) static deflection carried by mesh-free modes
     stiffness_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in ka·sin(ωt+φk)
     mean_stiffness: np.ndarray  # (n_mesh,)
-    te_plus: np.ndarray  # (n_mesh,) complex: coefficient of e^{+iωt} in e(t)
-    excitation: np.ndarray  # (3, n_mesh) complex: harmonics 0, 1, 2 of k(t)·e(t)
+    te_coefficients: np.ndarray  # (n_mesh, P+1) complex: coefficients of e^{+ipωt} in e(t)
+    excitation: np.ndarray  # (P+2, n_mesh) complex: harmonics 0..P+1 of k(t)·e(t)
 
     @classmethod
     def build(cls, system: GearSystem) -> _Problem:
@@ -255,10 +255,23 @@ class _Problem:
         active = energy > 1e-24  # round-off level: dropping such a mode changes nothing at 1e-12
         passive = ~active
         s_plus = assembly.stiffness_amplitude * np.exp(1j * assembly.stiffness_phase_rad) / 2j
-        e_plus = assembly.te_amplitude * np.exp(1j * assembly.te_phase_rad) / 2j
+        te = assembly.te_coefficients  # (n_mesh, P+1)
         km = assembly.mean_stiffness
-        # (km + S+ e^{iωt} + S- e^{-iωt}) (E+ e^{iωt} + E- e^{-iωt}), with S- = conj(S+), E- = conj(E+).
-        excitation = np.array([2 * (s_plus * np.conj(e_plus)).real + 0j, km * e_plus, s_plus * e_plus])
+        # (km + S+ e^{iωt} + S- e^{-iωt}) Σ_p (E_p e^{ipωt} + conj(E_p) e^{-ipωt}), S- = conj(S+):
+        # harmonic h gets km E_h + S+ E_{h-1} + S- E_{h+1}, with E_{-p} = conj(E_p).
+        top = te.shape[1] - 1
+        two_sided = np.zeros((te.shape[0], 2 * top + 3), dtype=complex)  # p = -(top+1)..top+1
+        centre = top + 1
+        two_sided[:, centre : centre + top + 1] = te
+        two_sided[:, centre - top : centre] = np.conj(te[:, :0:-1])
+        excitation = np.array(
+            [
+                km * two_sided[:, centre + h]
+                + s_plus * two_sided[:, centre + h - 1]
+                + np.conj(s_plus) * (two_sided[:, centre + h + 1] if h + 1 <= top + 1 else 0.0)
+                for h in range(top + 2)
+            ]
+        )
         modal_load = shapes.T @ assembly.static_load
         return cls(
             omega2=omega2[active],
@@ -269,7 +282,7 @@ class _Problem:
             static_passive=shapes[:, passive] @ (modal_load[passive] / omega2[passive]),
             stiffness_plus=s_plus,
             mean_stiffness=km,
-            te_plus=e_plus,
+            te_coefficients=te,
             excitation=excitation,
         )
 
@@ -334,7 +347,7 @@ def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics
     # Mesh receptance G_h = U diag(1/d_h) Uᵀ and the modal forcing f_h (harmonics 0..2 only).
     pair_products = (u[:, None, :] * u[None, :, :]).reshape(n_mesh * n_mesh, r)
     g_matrix = (pair_products @ inv_d.reshape(r, -1)).reshape(n_mesh, n_mesh, n_h, n_f)
-    n_forced = min(3, n_h)
+    n_forced = min(problem.excitation.shape[0], n_h)
     forcing = np.zeros((r, n_h), dtype=complex)
     forcing[:, :n_forced] = (problem.excitation[:n_forced] @ u).T
     forcing[:, 0] += problem.static_modal
@@ -392,7 +405,7 @@ def _solve(problem: _Problem, omega: np.ndarray, n_harmonics: int) -> _Harmonics
     next_imag = problem.damping[:, None] * h_next
     inv_next = (next_real - 1j * next_imag) / (next_real**2 + next_imag**2)
     error_next = -inv_next * (u.T @ (sp * y[:, -1]))
-    if n_harmonics + 1 <= 2:
+    if n_harmonics + 1 < problem.excitation.shape[0]:
         error_next += inv_next * (problem.excitation[n_harmonics + 1] @ u)[:, None]
     y_next = u @ error_next
     error_top = -inv_d[:, -1] * (u.T @ (sm * y_next))
@@ -485,8 +498,9 @@ class ForcedResponse:
     def mesh_deflection_harmonics(self) -> np.ndarray:
         """Coefficients of δ = Vᵀ X − e, shape (n_f, H+1, n_mesh), complex."""
         out = self._gather("deflection", len(self.mesh_names))
-        if out.shape[1] > 1:
-            out[:, 1] -= self._problem.te_plus  # e(t) only has harmonic 1
+        te = self._problem.te_coefficients
+        shared = min(out.shape[1], te.shape[1])
+        out[:, :shared] -= te[:, :shared].T
         return out
 
     def __repr__(self) -> str:
@@ -713,6 +727,13 @@ def forced_response(
     if not (isinstance(tol, (int, float)) and 0 < tol < 1):
         raise ModelError(f"tol must be in (0, 1), got {tol!r}", field="tol", value=tol)
     problem = _Problem.build(system)
+    top_order = problem.te_coefficients.shape[1] - 1
+    if harmonics is not None and harmonics < top_order:
+        raise ModelError(
+            f"harmonics must be at least the highest transmission-error order ({top_order}), got {harmonics}",
+            field="harmonics",
+            value=harmonics,
+        )
     n_f = omega_hz.size
     progress_state = _Progress(progress, n_f)
     omega_all = 2 * math.pi * omega_hz
@@ -765,7 +786,8 @@ def _adaptive(problem: _Problem, omega_all: np.ndarray, chunk: np.ndarray, tol: 
     pieces = []
     pending = chunk
     safety = 0.1
-    for count in HARMONIC_LADDER:
+    ladder = [count for count in HARMONIC_LADDER if count >= problem.excitation.shape[0]] or [MAX_HARMONICS]
+    for count in ladder:
         current = _solve(problem, omega_all[pending], count)
         x_now = problem.to_dofs(current.modal)  # (n, H+1, n_p)
         dynamic = x_now[:, 1:].view(float)

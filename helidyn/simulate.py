@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .assembly import transmission_error
 from .errors import ConvergenceError, ModelError
 from .response import ProgressCallback, TimeHistory, as_frequencies, static_response
 
@@ -82,15 +83,14 @@ class _Excitation:
     mean: np.ndarray
     amplitude: np.ndarray
     stiffness_phase: np.ndarray
-    te_amplitude: np.ndarray
-    te_phase: np.ndarray
+    te_coefficients: np.ndarray  # (n_mesh, P+1): e(t) = 2 Re Σ_p c_p e^{ipωt}
     omega: float
 
     def stiffness(self, t: float) -> np.ndarray:
         return self.mean + self.amplitude * np.sin(self.omega * t + self.stiffness_phase)
 
     def te(self, t: float | np.ndarray) -> np.ndarray:
-        return self.te_amplitude * np.sin(self.omega * np.asarray(t)[..., None] + self.te_phase)
+        return transmission_error(self.te_coefficients, self.omega * np.asarray(t, dtype=float))
 
     def stiffness_at(self, t: np.ndarray) -> np.ndarray:
         return self.mean + self.amplitude * np.sin(self.omega * t[..., None] + self.stiffness_phase)
@@ -98,9 +98,7 @@ class _Excitation:
 
 def _excitation(system: GearSystem, omega: float) -> _Excitation:
     a = system.assembly
-    return _Excitation(
-        a.mean_stiffness, a.stiffness_amplitude, a.stiffness_phase_rad, a.te_amplitude, a.te_phase_rad, omega
-    )
+    return _Excitation(a.mean_stiffness, a.stiffness_amplitude, a.stiffness_phase_rad, a.te_coefficients, omega)
 
 
 def _history(
@@ -222,7 +220,7 @@ def _transient(
     def rhs(t: float, state: np.ndarray) -> np.ndarray:
         x, xd = state[:n], state[n:]
         k = exc.stiffness(t)
-        delta = v @ x - exc.te_amplitude * np.sin(omega * t + exc.te_phase)
+        delta = v @ x - exc.te(t)
         force = a.static_load - support @ x - c @ xd - v.T @ (k * delta)
         return np.concatenate([xd, inv_m * force])
 
@@ -256,7 +254,7 @@ def _transient(
 def _displacement_scale(system: GearSystem) -> float:
     a = system.assembly
     static = float(np.abs(static_response(system).displacement_m).max())
-    return max(static, float(a.te_amplitude.max(initial=0.0)), 1e-12)
+    return max(static, 2.0 * float(np.abs(a.te_coefficients).sum(axis=1).max(initial=0.0)), 1e-12)
 
 
 def _shooting(
@@ -277,7 +275,7 @@ def _shooting(
     def system_matrix(t: float) -> tuple[np.ndarray, np.ndarray]:
         k_t = exc.stiffness(t)
         stiffness = k_support + np.tensordot(k_t, outer, axes=1)
-        e_t = exc.te_amplitude * np.sin(omega * t + exc.te_phase)
+        e_t = exc.te(t)
         force = load + u.T @ (k_t * e_t)
         return stiffness, force
 

@@ -27,11 +27,16 @@ if TYPE_CHECKING:
 __all__ = [
     "COORDINATES",
     "MAX_HELIX_ANGLE_DEG",
+    "MAX_TE_ORDER",
     "Gear",
     "GearSystem",
     "Mesh",
     "SupportStiffness",
+    "TEHarmonic",
 ]
+
+#: Highest transmission-error harmonic a mesh may carry.
+MAX_TE_ORDER = 16
 
 #: The six coordinates of every gear, in DOF order: translations, then the
 #: rotations expressed as base-circle displacements (``wx = r·θx`` ...).
@@ -224,6 +229,38 @@ class Gear:
 
 
 @dataclass(frozen=True)
+class TEHarmonic:
+    """A higher harmonic of the static transmission error: ``A·sin(p·ωt + φ)``.
+
+    Parameters
+    ----------
+    order : int
+        p, from 2 to :data:`MAX_TE_ORDER` (order 1 is the mesh's own ``te_amplitude_m``).
+    amplitude_m : float
+        A, >= 0.
+    phase_deg : float
+        φ.
+    """
+
+    order: int
+    amplitude_m: float
+    phase_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.order, bool) or not isinstance(self.order, int) or not 2 <= self.order <= MAX_TE_ORDER:
+            raise ModelError(
+                f"order must be an integer from 2 to {MAX_TE_ORDER}, got {self.order!r}",
+                field="order",
+                value=self.order,
+            )
+        object.__setattr__(self, "amplitude_m", _non_negative(self.amplitude_m, "amplitude_m"))
+        object.__setattr__(self, "phase_deg", _number(self.phase_deg, "phase_deg"))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"order": self.order, "amplitude_m": self.amplitude_m, "phase_deg": self.phase_deg}
+
+
+@dataclass(frozen=True)
 class Mesh:
     """A helical gear mesh between a driver and a driven gear.
 
@@ -244,6 +281,8 @@ class Mesh:
         E, >= 0.
     stiffness_phase_deg, te_phase_deg : float
         φk and φe.
+    te_harmonics : sequence of TEHarmonic (or mappings), optional
+        Higher harmonics of the transmission error, distinct orders >= 2.
     """
 
     driver: str
@@ -254,9 +293,31 @@ class Mesh:
     te_amplitude_m: float = 0.0
     stiffness_phase_deg: float = 0.0
     te_phase_deg: float = 0.0
+    te_harmonics: tuple[TEHarmonic, ...] = ()
 
     def __post_init__(self) -> None:
         _name(self.driver, "driver")
+        if not isinstance(self.te_harmonics, (list, tuple)):
+            raise ModelError(
+                f"te_harmonics must be a list, got {self.te_harmonics!r}", field="te_harmonics", value=self.te_harmonics
+            )
+        harmonics = []
+        for index, item in enumerate(self.te_harmonics):
+            where = f"te_harmonics[{index}]"
+            try:
+                if isinstance(item, TEHarmonic):
+                    harmonics.append(item)
+                elif isinstance(item, Mapping):
+                    _check_keys(item, ("order", "amplitude_m", "phase_deg"), ("order", "amplitude_m"), "")
+                    harmonics.append(TEHarmonic(**item))
+                else:
+                    raise ModelError(f"must be an object with order, amplitude_m, phase_deg, got {item!r}", value=item)
+            except ModelError as error:
+                raise _with_prefix(error, where) from None
+        orders = [h.order for h in harmonics]
+        if len(set(orders)) != len(orders):
+            raise ModelError(f"te_harmonics repeats an order: {orders}", field="te_harmonics", value=orders)
+        object.__setattr__(self, "te_harmonics", tuple(harmonics))
         _name(self.driven, "driven")
         if self.driver == self.driven:
             raise ModelError(
@@ -287,7 +348,9 @@ class Mesh:
         return f"{self.driver}-{self.driven}"
 
     def to_dict(self) -> dict[str, Any]:
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        data["te_harmonics"] = [h.to_dict() for h in self.te_harmonics]
+        return data
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Mesh:

@@ -22,11 +22,16 @@ def dense_hill(system: helidyn.GearSystem, f_hz: float, n_harmonics: int) -> np.
     c = b.T @ damping_matrix(system) @ b
     u = a.mesh_vectors @ b  # (n_mesh, r)
     ka, phk = a.stiffness_amplitude, a.stiffness_phase_rad
-    e, phe = a.te_amplitude, a.te_phase_rad
+    te = a.te_coefficients  # (n_mesh, P+1): e(t) = 2 Re Σ_p c_p e^{ipωt}
     # k(t) = km + ka sin(wt + phk): coefficient of e^{+iwt} is ka e^{i phk} / 2i.
     kp = ka * np.exp(1j * phk) / 2j
-    ep = e * np.exp(1j * phe) / 2j
     km = a.mean_stiffness
+
+    def e_coefficient(p: int) -> np.ndarray:
+        if p == 0 or abs(p) >= te.shape[1]:
+            return np.zeros(te.shape[0], dtype=complex)
+        return te[:, p] if p > 0 else np.conj(te[:, -p])
+
     n_h = 2 * n_harmonics + 1
     big = np.zeros((n_h * r, n_h * r), dtype=complex)
     rhs = np.zeros(n_h * r, dtype=complex)
@@ -40,10 +45,9 @@ def dense_hill(system: helidyn.GearSystem, f_hz: float, n_harmonics: int) -> np.
             if 0 <= j < n_h:
                 coeff = kp if p == 1 else np.conj(kp)
                 big[block(i), block(j)] += (u.T * coeff) @ u
-        # forcing: F0 at h = 0 and k(t) e(t) V
-        ke = {0: 2 * (kp * np.conj(ep)).real, 1: km * ep, -1: km * np.conj(ep), 2: kp * ep, -2: np.conj(kp * ep)}
-        if h in ke:
-            rhs[block(i)] += u.T @ ke[h]
+        # forcing: F0 at h = 0 and k(t) e(t) V, harmonic by harmonic
+        ke = km * e_coefficient(h) + kp * e_coefficient(h - 1) + np.conj(kp) * e_coefficient(h + 1)
+        rhs[block(i)] += u.T @ ke
         if h == 0:
             rhs[block(i)] += b.T @ a.static_load
     eta = np.linalg.solve(big, rhs).reshape(n_h, r)
