@@ -43,7 +43,11 @@ def test_wheel_install_serves_dashboard(tmp_path: Path) -> None:
     )
     # The installed package must not be the working tree.
     where = subprocess.run(
-        [str(venv / "bin" / "python"), "-c", "import helidyn_app, helidyn; print(helidyn_app.__file__, helidyn.__file__)"],
+        [
+            str(venv / "bin" / "python"),
+            "-c",
+            "import helidyn_app, helidyn; print(helidyn_app.__file__, helidyn.__file__)",
+        ],
         capture_output=True,
         text=True,
         check=True,
