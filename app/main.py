@@ -12,15 +12,14 @@ from pathlib import Path
 from fastapi import FastAPI, HTTPException, Request, Response
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.middleware.gzip import GZipMiddleware
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
-from starlette.routing import Match
 
 import helidyn
 
 from . import viewer
 from .compute import Computer
-from .errors import install_handlers
+from .errors import install_handlers, method_not_allowed
 from .middleware import BodySizeLimit
 from .routes import analyses, meta
 from .settings import Settings
@@ -52,22 +51,6 @@ class DashboardFiles(StaticFiles):
         if stat is not None and stat_module.S_ISREG(stat.st_mode) and not full.endswith(self.SUFFIXES):
             return "", None
         return full, stat
-
-
-def _api_fallback(app: FastAPI, path: str) -> Response:
-    """GET/HEAD on an API path: 405 with the allowed methods if the path exists, else 404."""
-    allowed = []
-    for method in ("GET", "POST", "PUT", "PATCH", "DELETE"):
-        scope = {"type": "http", "path": path, "method": method, "root_path": ""}
-        for route in app.router.routes:
-            if getattr(route, "path", None) == "/{path:path}":
-                continue
-            if route.matches(scope)[0] == Match.FULL:
-                allowed.append(method)
-                break
-    if allowed:
-        return JSONResponse({"detail": "Method Not Allowed"}, status_code=405, headers={"Allow": ", ".join(allowed)})
-    return JSONResponse({"detail": "Not Found"}, status_code=404)
 
 
 def plotly_js() -> Path:
@@ -119,7 +102,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @app.api_route("/{path:path}", methods=["GET", "HEAD"], include_in_schema=False)
     async def dashboard(path: str, request: Request) -> Response:
         if path.startswith("api/"):
-            return _api_fallback(app, "/" + path)
+            return method_not_allowed(app, "/" + path)
         return await files.get_response(path, request.scope)
 
     app.add_middleware(GZipMiddleware, minimum_size=1024)
