@@ -163,6 +163,13 @@ class StabilityRequest(AnalysisRequest):
     steps_per_period: int = Field(32, ge=16, le=1024, description="Least integration steps per mesh period.")
 
 
+StudyAnalysis = Literal["modes", "peaks"]
+
+
+def _modes_only() -> list[StudyAnalysis]:
+    return ["modes"]
+
+
 class StudyRequest(AnalysisRequest):
     """One-parameter study: modes tracked by MAC, optionally the response peaks."""
 
@@ -173,7 +180,7 @@ class StudyRequest(AnalysisRequest):
         examples=["helix_angle_deg"],
     )
     values: list[Number] = Field(min_length=1, max_length=200, description="Parameter values, in order.")
-    analyses: list[Literal["modes", "peaks"]] = Field(default_factory=lambda: ["modes"], max_length=2)
+    analyses: list[StudyAnalysis] = Field(default_factory=_modes_only, max_length=2, description="modes and/or peaks.")
     f_min_hz: Number = Field(10.0, description="Sweep for peaks: lowest mesh frequency, Hz.")
     f_max_hz: Number = Field(5000.0, description="Sweep for peaks: highest mesh frequency, Hz.")
     n_points: int = Field(300, ge=1, le=5000, description="Sweep for peaks: number of frequencies.")
