@@ -23,6 +23,7 @@ import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import uvicorn
 
@@ -139,26 +140,50 @@ def time_to_interactive(runs: int = 3) -> None:
 
     with serve(Settings(viewer=True)) as (url, _), sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=chromium, headless=True, args=args)
-        times = []
+        drawn, seen = [], []
         try:
             for run in range(runs):
                 page = browser.new_page(viewport={"width": 640, "height": 420})
+                events: dict[str, float] = {}
                 try:
                     started = time.monotonic()
+
+                    def on_socket(socket: Any, t0: float = started, marks: dict[str, float] = events) -> None:
+                        def on_frame(payload: Any) -> None:
+                            if len(payload) > 100_000:  # the scene, gear meshes included
+                                marks.setdefault("scene", time.monotonic() - t0)
+
+                        marks.setdefault("socket", time.monotonic() - t0)
+                        socket.on("framereceived", on_frame)
+
+                    page.on("websocket", on_socket)
                     page.goto(f"{url}/viewer/")
                     page.wait_for_selector("canvas", timeout=30_000)
-                    canvas = time.monotonic() - started
-                    while gear_pixels(page.screenshot()) < 5000:
+                    while "scene" not in events:
+                        if time.monotonic() - started > 60:
+                            raise RuntimeError("the scene did not arrive within 60 s")
+                        page.wait_for_timeout(20)
+                    # Two animation frames after the scene arrived: it has been drawn.
+                    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+                    drawn.append(time.monotonic() - started)
+                    while gear_pixels(page.screenshot()) < 5000:  # and the gears really are on screen
                         if time.monotonic() - started > 60:
                             raise RuntimeError("the gears did not appear within 60 s")
                         time.sleep(0.05)
-                    times.append(time.monotonic() - started)
-                    print(f"  run {run + 1}: canvas after {canvas:.2f} s, gears on screen after {times[-1]:.2f} s")
+                    seen.append(time.monotonic() - started)
+                    print(
+                        f"  run {run + 1}: websocket open {events['socket']:.2f} s, scene received "
+                        f"{events['scene']:.2f} s, drawn {drawn[-1]:.2f} s, "
+                        f"first screenshot with the gears {seen[-1]:.2f} s"
+                    )
                 finally:
                     page.close()
         finally:
             browser.close()
-    print(f"  median time to interactive: {statistics.median(times):.2f} s (target < 5 s; first run: cold browser)")
+    print(
+        f"  median: scene drawn after {statistics.median(drawn):.2f} s (target < 5 s), "
+        f"screenshot showing it after {statistics.median(seen):.2f} s (a software screenshot takes ~1 s)"
+    )
 
 
 def main() -> None:

@@ -289,7 +289,9 @@ def gear_mesh(gear: GearGeometry, slices: int = 5) -> tuple[np.ndarray, np.ndarr
     The tooth flanks are swept along the helix (``slices`` transverse sections); faces are
     closed and wound counter-clockwise seen from outside.
     """
-    outline = tooth_outline(gear)
+    # Detail per tooth, less for gears with many teeth (keeps big stages light to send and draw).
+    flank, land = (4, 1) if gear.teeth <= 100 else ((3, 0) if gear.teeth <= 250 else (2, 0))
+    outline = tooth_outline(gear, flank_points=flank, land_points=land)
     n = len(outline)
     b = gear.face_width_m
     zs = np.linspace(-b / 2, b / 2, slices)

@@ -65,7 +65,7 @@ async def viewer_no_slash() -> RedirectResponse:
     return RedirectResponse("/viewer/", status_code=307)
 
 
-@page_router.get("/viewer/")
+@page_router.api_route("/viewer/", methods=["GET", "HEAD"])
 async def viewer_page(request: Request) -> Response:
     if viewer_of(request.app.state).port is None:
         return Response(DISABLED_PAGE, status_code=503, media_type="text/html")

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 from .state import ViewerModel
 
 __all__ = ["Viewer"]
+
+logger = logging.getLogger("helidyn.viewer")
 
 
 @dataclass
@@ -24,7 +27,11 @@ class Viewer:
 
         from .scene import ViewerScene
 
-        server = viser.ViserServer(host="127.0.0.1", port=0, label="helidyn", verbose=False)
+        try:
+            server = viser.ViserServer(host="127.0.0.1", port=0, label="helidyn", verbose=False)
+        except Exception:  # the API goes on without the 3D view
+            logger.exception("viewer: viser did not start; /viewer/ is off")
+            return
         self.server = server
         self.scene = ViewerScene(server, self.model)
         self.port = server.get_port()

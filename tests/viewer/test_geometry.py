@@ -173,3 +173,11 @@ def test_tubes_are_closed() -> None:
     assert signed_volume(vertices, faces) == pytest.approx(math.pi * (0.03**2 - 0.01**2) * 0.02, rel=0.01)
     vertices, faces = annulus_mesh(0.03, 0.0, 0.02)
     assert signed_volume(vertices, faces) == pytest.approx(math.pi * 0.03**2 * 0.02, rel=0.01)
+
+
+def test_many_teeth_stay_light() -> None:
+    stage = helidyn.reference_stage().with_gears(teeth=1000, base_radius_m=1.5)
+    gear = stage_geometry(stage).gears[0]
+    vertices, faces = gear_mesh(gear)
+    assert len(tooth_tips(vertices, gear, 0.0)) == 1000
+    assert len(vertices) < 60_000 and faces.max() < len(vertices)

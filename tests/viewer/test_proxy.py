@@ -69,3 +69,14 @@ def test_viser_runs_on_loopback_and_stops_with_the_app() -> None:
     assert app.state.viewer.server is None and app.state.viewer.port is None
     with pytest.raises(OSError), socket.create_connection(("127.0.0.1", port), timeout=2):
         pass
+
+
+def test_app_serves_on_when_viser_cannot_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise OSError("no port for you")
+
+    monkeypatch.setattr(viser, "ViserServer", refuse)
+    with TestClient(create_app(Settings(viewer=True))) as client:
+        assert client.get("/api/health").status_code == 200
+        assert client.get("/viewer/").status_code == 503
+        assert client.get("/api/viewer/state").json()["live"] is False
