@@ -156,13 +156,14 @@
     if (asymmetry != null) body.asymmetry = asymmetry;
     return body;
   }
-  async function cachedSweep(body, signal) {
+  async function cachedSweep(body, signal, info) {
     const key = JSON.stringify(body);
     if (sweepCache.has(key)) {
       const hit = sweepCache.get(key);
       sweepCache.delete(key);
       sweepCache.set(key, hit);
       hook.cacheHits += 1;
+      if (info) info.cached = true;
       return hit;
     }
     const answer = await api('/api/sweep', body, signal);
@@ -341,6 +342,7 @@
     loc.filter((x) => x !== 'body').map((x, i) => (typeof x === 'number' ? `[${x}]` : (i ? '.' : '') + x)).join('');
 
   function setErrors(source, items) {
+    if (!items.length && !state.errors.has(source)) return; // no change
     if (items.length) state.errors.set(source, items);
     else state.errors.delete(source);
     renderErrors();
@@ -397,8 +399,10 @@
     const text = $('#status-text');
     const busy = hook.inFlight() > 0;
     const bad = [...state.errors.keys()].some((k) => k !== 'upload');
-    dot.className = 'dot ' + (busy ? 'busy' : bad ? 'err' : 'ok');
-    text.textContent = busy ? 'computing…' + (lastTiming ? ' · ' + lastTiming : '') : bad ? 'input error · see the highlighted field' : lastTiming || 'ready';
+    const cls = 'dot ' + (busy ? 'busy' : bad ? 'err' : 'ok');
+    if (dot.className !== cls) dot.className = cls;
+    const msg = busy ? 'computing…' + (lastTiming ? ' · ' + lastTiming : '') : bad ? 'input error · see the highlighted field' : lastTiming || 'ready';
+    if (text.textContent !== msg) text.textContent = msg;
   }
 
   // ------------------------------------------------------------------ live channels
@@ -430,7 +434,7 @@
       this.dirty = true;
       if (!this.busy && !this.kicked && !this.waiting) {
         this.kicked = true;
-        setTimeout(() => { this.kicked = false; this.pump(); }, 0); // gathers the events of one task
+        queueMicrotask(() => { this.kicked = false; this.pump(); }); // right after this event's handlers
       }
     }
     /** Drop what is in flight (a new system was loaded) and start over. */
@@ -507,10 +511,10 @@
         modesKey,
         run: async (signal) => {
           const t0 = performance.now();
-          const hits = hook.cacheHits;
+          const info = { cached: false };
           const modes = state.modesKey === modesKey && state.modes ? Promise.resolve(state.modes) : api('/api/modes', { system: body.system }, signal);
-          const [sweep, modal] = await Promise.all([settle(cachedSweep(body, signal)), settle(modes)]);
-          return { sweep, modal, ms: performance.now() - t0, cached: hook.cacheHits > hits };
+          const [sweep, modal] = await Promise.all([settle(cachedSweep(body, signal, info)), settle(modes)]);
+          return { sweep, modal, ms: performance.now() - t0, cached: info.cached };
         },
       };
     },
@@ -628,7 +632,9 @@
   }
 
   async function runPeak() {
-    if (peakJob.ctrl) peakJob.ctrl.abort();
+    if (peakJob.ctrl) peakJob.ctrl.abort(); // an older study is dropped
+    peakJob.ctrl = null;
+    peakJob.busy = false;
     const seq = ++peakJob.seq;
     const cfg = state.sweepCfg;
     const system = currentSystem(false);
@@ -773,6 +779,7 @@
     if (cfg.yLog) {
       const peak = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])));
       if (peak > 0) yaxis.range = [Math.log10(peak * UM) - 6, Math.log10(peak * UM) + 0.3];
+      yaxis.dtick = 1; // decades only
     } else {
       yaxis.rangemode = 'tozero';
     }
@@ -803,7 +810,7 @@
     });
     await Plotly.react('sweep-plot', traces, sweepLayout(), plotConfig('helidyn-rms-sweep'));
     const e = 'asymmetry' in body ? `e = ${sig(body.asymmetry, 3)}` : 'no asymmetry (not a two-input stage)';
-    $('#sweep-sub').textContent = `${e} · ${s.frequency_hz.length} points, ${sig(body.f_min_hz)}–${sig(body.f_max_hz)} Hz · harmonic balance · ${s.natural_frequencies_hz.length} modes`;
+    $('#sweep-sub').textContent = `${e} · ${s.frequency_hz.length} points, ${sig(body.f_min_hz)}–${sig(body.f_max_hz)} Hz · harmonic balance · click a frequency for the time history`;
   }
 
   async function renderDynamicFactor() {
@@ -839,8 +846,8 @@
     if (h.two && h.e !== 0 && h.zero) series.push({ label: 'e = 0', data: h.zero, color: '#98a2b3', dash: 'dash' });
     series.push({ label: h.two ? `e = ${sig(h.e, 3)}` : 'current', data: h.current, color: colorOf(out), dash: 'solid' });
     let meanText = '';
-    const sweepScale = state.sweep ? Math.max(...Object.values(state.sweep.rms_m).map((v) => Math.max(...v))) : 0;
-    const scale = sweepScale || Math.max(...series.map((s) => Math.max(...s.data.displacement_m[out].map(Math.abs))));
+    // the physical scale of the problem: the mesh deflections (static + dynamic), m
+    const scale = Math.max(...series.flatMap((s) => Object.values(s.data.mesh_deflection_m).map((v) => Math.max(...v.map(Math.abs)))));
     let bigOnes = 0;
     for (const s of series) {
       const x = s.data.t_s.map((t) => t * 1e3);
@@ -890,7 +897,7 @@
       yaxis: { ...AXIS, title: { text: `${dof} RMS (µm)`, standoff: 8 }, rangemode: 'tozero' },
       shapes: [currentEShape()],
     }), plotConfig('helidyn-peak-vs-e'));
-    $('#peak-sub').textContent = `max over ${sig(pk.fMin)}–${sig(pk.fMax)} Hz (${pk.n}-pt sweep, refined at the 3 largest maxima) · dotted: current e`;
+    $('#peak-sub').textContent = `max over ${sig(pk.fMin)}–${sig(pk.fMax)} Hz, refined at the 3 largest peaks · dotted: current e`;
     hook.renders.peak += 1;
   }
   function currentEShape() {
@@ -914,7 +921,7 @@
         <td class="num">${fixed(mode.frequency_hz, 1)}</td>
         <td><span class="badge ${cls}" title="${mode.symmetry ? 'Type ' + mode.symmetry : 'no 180° symmetry class'}">${mode.symmetry || '–'}</span></td>
         <td>${mode.kind}</td>
-        <td class="num"><span class="energy"><i style="width:${Math.round(clamp(energy, 0, 1) * 22)}px"></i>${fixed(energy * 100, 1)}</span></td>
+        <td class="num energy" style="--share:${(clamp(energy, 0, 1) * 100).toFixed(1)}%">${fixed(energy * 100, 1)}</td>
         <td class="dofs">${mode.dominant_dofs.map(esc).join(' ')}</td></tr>`;
     });
     tbody.innerHTML = rows.join('');
@@ -1123,8 +1130,9 @@
     setErrors('local', items);
   }
   function clearLocal(key) {
-    const items = (state.errors.get('local') || []).filter((e) => e.key !== key);
-    setErrors('local', items);
+    const before = state.errors.get('local') || [];
+    if (!before.some((e) => e.key === key)) return; // nothing to clear: no DOM work on the input path
+    setErrors('local', before.filter((e) => e.key !== key));
   }
 
   /** Put the parameter values into the controls (after a system was loaded). */
@@ -1149,15 +1157,18 @@
     const inputs = state.base ? inputGears(state.base) : [];
     const lines = [];
     if (inputs.length === 2 && Number.isFinite(p.torque) && Number.isFinite(p.asymmetry)) {
-      lines.push(`T<sub>${esc(inputs[0])}</sub> = ${sig(p.torque, 5)} N·m · T<sub>${esc(inputs[1])}</sub> = (1 − e)·T<sub>${esc(inputs[0])}</sub> = ${sig((1 - p.asymmetry) * p.torque, 5)} N·m`);
+      lines.push(`<span title="the second input carries (1 − e) × the first's torque">T<sub>${esc(inputs[0])}</sub> = ${sig(p.torque, 5)} N·m, T<sub>${esc(inputs[1])}</sub> = ${sig((1 - p.asymmetry) * p.torque, 5)} N·m</span>`);
     } else if (inputs.length !== 2) {
       lines.push(`${inputs.length} input gears (${inputs.map(esc).join(', ')}), each at T; e applies to two-input stages only`);
     }
     for (const n of state.adoptNotes || []) lines.push(`<span class="note">${esc(n)}</span>`);
-    note.innerHTML = lines.join('<br>');
+    const html = lines.join('<br>');
+    if (note.innerHTML !== html) note.innerHTML = html;
     for (const d of DIRS) {
       const eff = state.dirs[d] * p.supportScale;
-      document.getElementById(`bearing-${d}-eff`).textContent = Number.isFinite(eff) ? `→ ${sig(eff, 4)}` : '';
+      const text = Number.isFinite(eff) ? `→ ${sig(eff, 4)}` : '';
+      const box = document.getElementById(`bearing-${d}-eff`);
+      if (box.textContent !== text) box.textContent = text;
     }
   }
 
