@@ -54,12 +54,6 @@ async def post_state(body: ViewerStateRequest, request: Request) -> JSONResponse
     return JSONResponse(await computer(request).run(work))
 
 
-@api_router.api_route("/viewer/state", methods=["PUT", "PATCH", "DELETE", "OPTIONS"], include_in_schema=False)
-async def state_other_methods() -> JSONResponse:
-    """Two routes share the path: answer other methods with both in ``Allow``."""
-    return JSONResponse({"detail": "Method Not Allowed"}, status_code=405, headers={"Allow": "GET, POST"})
-
-
 @page_router.get("/viewer")
 async def viewer_no_slash() -> RedirectResponse:
     return RedirectResponse("/viewer/", status_code=307)

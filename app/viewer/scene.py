@@ -94,7 +94,7 @@ def camera_pose(extent_m: float, width_px: int = 0, height_px: int = 0) -> tuple
     On narrow pages it stands further back and looks below the stage, so that the stage sits in
     the upper part of the page, clear of the panel.
     """
-    distance = 2.6 * extent_m
+    distance = 2.85 * extent_m
     look_at = np.zeros(3)
     if 0 < width_px < NARROW_PX:
         distance *= 1.8

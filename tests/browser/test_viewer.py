@@ -154,3 +154,12 @@ def test_choosing_another_mode_changes_the_motion(page: Any, viewer_url: str) ->
     show(viewer_url, {"view": "operating", "f_mesh_hz": 2160.0, "asymmetry": 0.3, "playing": True})
     assert wait_until(lambda: hue_count(pixels(page), CLASS_COLOURS[None]) > 0.3 * MIN_GEAR_PIXELS)
     assert motion(page) > 300
+
+
+def test_the_panel_mode_chooser_changes_the_mode(page: Any, viewer_url: str) -> None:
+    open_viewer(page, viewer_url)
+    page.get_by_text("Show", exact=True).click()
+    page.locator("input[role=combobox][value^='1: 612.1 Hz']").click()
+    page.get_by_role("option", name="2: 891.5 Hz B mesh").click()
+    assert wait_until(lambda: httpx.get(f"{viewer_url}/api/viewer/state", timeout=10).json()["mode_index"] == 2)
+    assert wait_until(lambda: hue_count(pixels(page), CLASS_COLOURS["B"]) > MIN_GEAR_PIXELS)

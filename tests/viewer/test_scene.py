@@ -88,6 +88,6 @@ def test_colours() -> None:
 
 def test_camera_keeps_narrow_pages_clear_of_the_panel() -> None:
     look, position = camera_pose(0.25)
-    assert np.allclose(look, 0.0) and np.linalg.norm(position) == pytest.approx(0.65)
+    assert np.allclose(look, 0.0) and np.linalg.norm(position) == pytest.approx(2.85 * 0.25)
     look_narrow, position_narrow = camera_pose(0.25, 400, 300)
     assert look_narrow[2] < 0 and np.linalg.norm(position_narrow - look_narrow) > np.linalg.norm(position)
