@@ -30,11 +30,11 @@
     { key: 'asymmetry', id: 'asymmetry', group: 'load', label: 'Torque asymmetry', sym: 'e', unit: '–', min: 0, max: 0.5, step: 0.01 },
     { key: 'torque', id: 'input-torque', group: 'load', label: 'Input torque', sym: 'T', unit: 'N·m', min: 0, max: 3000, step: 10 },
     { key: 'helix', id: 'helix-angle', group: 'mesh', label: 'Helix angle', sym: 'β', unit: '°', min: 0, max: 45, step: 0.5 },
-    { key: 'km', id: 'mesh-stiffness', group: 'mesh', label: 'Mean mesh stiffness', sym: 'k<sub>m</sub>', unit: 'N/µm', min: 20, max: 2000, log: true },
+    { key: 'km', id: 'mesh-stiffness', group: 'mesh', label: 'Mean mesh stiffness', sym: 'k<sub>m</sub>', unit: 'N/µm', min: 20, max: 2000, log: true, numStep: 5 },
     { key: 'kaRatio', id: 'ka-ratio', group: 'mesh', label: 'Stiffness variation', sym: 'k<sub>a</sub>/k<sub>m</sub>', unit: '–', min: 0, max: 0.5, step: 0.005 },
     { key: 'te', id: 'te-amplitude', group: 'mesh', label: 'Transmission error', sym: 'E', unit: 'µm', min: 0, max: 5, step: 0.05 },
-    { key: 'supportScale', id: 'bearing-scale', group: 'support', label: 'Bearing stiffness scale', sym: '', unit: '×', min: 0.1, max: 10, log: true },
-    { key: 'zeta', id: 'damping-ratio', group: 'damping', label: 'Damping ratio', sym: 'ζ', unit: '–', min: 0.002, max: 0.2, log: true },
+    { key: 'supportScale', id: 'bearing-scale', group: 'support', label: 'Bearing stiffness scale', sym: '', unit: '×', min: 0.1, max: 10, log: true, numStep: 0.05 },
+    { key: 'zeta', id: 'damping-ratio', group: 'damping', label: 'Damping ratio', sym: 'ζ', unit: '–', min: 0.002, max: 0.2, log: true, numStep: 0.001 },
   ];
 
   /** Error keys -> element id of the control (its error element is `${id}-error`). */
@@ -467,10 +467,11 @@
         const answeredAt = performance.now();
         if (seq > this.shownSeq) {
           this.shownSeq = seq;
-          await this.onResult(result, { seq, firstAt, lastAt, job, sentAt, answeredAt });
+          // stale: newer inputs are waiting, so an error in this answer is about values already replaced
+          await this.onResult(result, { seq, firstAt, lastAt, job, sentAt, answeredAt, stale: this.dirty });
         }
       } catch (err) {
-        if (!isAbort(err) && seq > this.shownSeq) this.onError(err);
+        if (!isAbort(err) && seq > this.shownSeq && !this.dirty) this.onError(err);
       } finally {
         this.busy = false;
         if (this.ctrl === ctrl) this.ctrl = null;
@@ -527,11 +528,11 @@
           state.modesKey = meta.job.modesKey;
           renderModeTable();
         }
-      } else if (reportFailure('modes', modal.error) && !sweep.ok) {
-        state.errors.delete('modes'); // the sweep reports the same input error
+      } else if (!meta.stale && sweep.ok) {
+        reportFailure('modes', modal.error); // (when both fail, the sweep reports the same input error)
       }
       if (!sweep.ok) {
-        reportFailure('sweep', sweep.error);
+        if (!meta.stale) reportFailure('sweep', sweep.error);
         return;
       }
       setErrors('sweep', []);
@@ -1038,7 +1039,7 @@
         <div class="slider-row">
           <input type="range" id="${s.id}" min="${s.log ? 0 : s.min}" max="${s.log ? LOG_STEPS : s.max}" step="${s.log ? 1 : s.step}"
             aria-describedby="${s.id}-error" aria-valuetext="">
-          <input type="number" id="${s.id}-num" step="any" aria-label="${esc(s.label)}${s.unit === '–' ? '' : ' in ' + esc(s.unit)}"
+          <input type="number" id="${s.id}-num" step="${s.log ? s.numStep : s.step}" aria-label="${esc(s.label)}${s.unit === '–' ? '' : ' in ' + esc(s.unit)}"
             aria-describedby="${s.id}-error" inputmode="decimal">
         </div>
         <div class="field-error" id="${s.id}-error" role="alert"></div>`;
@@ -1072,7 +1073,7 @@
     for (const d of DIRS) {
       const f = el('div', { class: 'field' });
       f.innerHTML = `<label for="bearing-${d}">${d}</label>
-        <input type="number" id="bearing-${d}" step="any" min="0" aria-label="bearing stiffness ${d} in N/µm" aria-describedby="bearing-${d}-error">
+        <input type="number" id="bearing-${d}" step="10" min="0" aria-label="bearing stiffness ${d} in N/µm" aria-describedby="bearing-${d}-error">
         <span class="eff" id="bearing-${d}-eff"></span>`;
       grid.append(f);
       const input = f.querySelector('input');

@@ -87,9 +87,18 @@ def reference(api: httpx.Client) -> dict[str, Any]:
     return answer.json()
 
 
+@pytest.fixture(scope="module")
+def context(browser: Any) -> Iterator[Any]:
+    """One browser context per module: its HTTP cache keeps plotly.js (pages are still one per test)."""
+    instance = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    try:
+        yield instance
+    finally:
+        instance.close()
+
+
 @pytest.fixture
-def dashboard(browser: Any, live_url: str) -> Iterator[Dashboard]:
-    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+def dashboard(context: Any, live_url: str) -> Iterator[Dashboard]:
     page = context.new_page()
     page.set_default_timeout(WAIT_MS)
     board = Dashboard(page)
@@ -106,7 +115,6 @@ def dashboard(browser: Any, live_url: str) -> Iterator[Dashboard]:
         yield board
     finally:
         page.close()
-        context.close()
 
 
 def sweep_body(system: dict[str, Any], asymmetry: float) -> dict[str, Any]:
