@@ -384,11 +384,12 @@
     const sysMsgs = byKey.get('system') || [];
     banner.textContent = sysMsgs.join(' · ');
     banner.hidden = sysMsgs.length === 0;
-    const sweepBad = state.errors.has('sweep') || state.errors.has('local');
+    const sweepBad = state.errors.has('sweep') || [...localKeys].some((k) => k !== 'thF');
+    const timeBad = state.errors.has('th') || [...localKeys].some((k) => !['fMin', 'fMax', 'nPoints', 'outputs'].includes(k));
     $('#panel-sweep').classList.toggle('stale', sweepBad && !!state.sweep);
     $('#panel-df').classList.toggle('stale', sweepBad && !!state.sweep);
     $('#sweep-stale').hidden = !(sweepBad && state.sweep);
-    $('#panel-time').classList.toggle('stale', state.errors.has('th') || state.errors.has('local'));
+    $('#panel-time').classList.toggle('stale', timeBad && !!state.history);
     setStatus();
   }
 
@@ -879,6 +880,8 @@
     const pk = state.peak;
     if (!pk) return;
     await plotlyReady;
+    const note = $('#peak-plot .panel-msg'); // left by a stage without two inputs
+    if (note) note.remove();
     const dof = pk.outputs.includes(state.peakOutput) ? state.peakOutput : pk.outputs[0];
     const rows = pk.results.map((r) => r[dof]);
     const traces = [{

@@ -423,6 +423,14 @@ def test_three_pinion_preset_has_no_asymmetry(dashboard: Dashboard) -> None:
     board.wait("h.renders.modes > 1")
     rows = page.eval_on_selector_all("#mode-table tbody tr", "rows => rows.length")
     assert rows == 24  # 4 gears x 6 DOF
+    assert page.is_visible("#peak-plot .panel-msg")  # the peak-vs-e study needs two inputs
+
+    peaks = board.hook("renders.peak")
+    page.select_option("#preset", "reference")
+    board.wait(f"h.renders.peak > {peaks} && h.lastSweepRequest.system.name === 'reference'")
+    assert page.is_enabled("#asymmetry")
+    assert page.query_selector("#peak-plot .panel-msg") is None
+    assert len(page.evaluate("() => document.getElementById('peak-plot').data")) == 2
     assert unexpected(board.console_errors) == []
 
 
