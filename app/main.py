@@ -20,8 +20,9 @@ import helidyn
 from . import viewer
 from .compute import Computer
 from .errors import install_handlers, method_not_allowed
+from .jobs import JobService
 from .middleware import BodySizeLimit
-from .routes import analyses, meta
+from .routes import analyses, jobs, meta
 from .settings import Settings
 
 __all__ = ["create_app", "static_dir"]
@@ -65,9 +66,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         viewer.start(app, settings.viewer)  # viser in its own thread (if switched on)
+        app.state.jobs.start()  # batch jobs: resume interrupted ones (if the settings say so)
         try:
             yield
         finally:
+            app.state.jobs.stop()
             viewer.stop(app)
             app.state.computer.close()
 
@@ -82,9 +85,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     # Created here, not in the lifespan, so that the app also works where no lifespan runs.
     app.state.computer = Computer(settings.workers, settings.time_limit_s)
+    app.state.jobs = JobService(settings)  # the job store opens on first use; the runner starts with the lifespan
     install_handlers(app)
     app.include_router(meta.router)
     app.include_router(analyses.router)
+    app.include_router(jobs.router)
     viewer.install(app)  # /viewer/, its websocket, /api/viewer/state
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)

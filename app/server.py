@@ -17,15 +17,31 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def serve(host: str = "127.0.0.1", port: int = 8000, log_level: str = "info") -> None:
-    """Run the app until interrupted."""
+def serve(
+    host: str = "127.0.0.1",
+    port: int = 8000,
+    log_level: str = "info",
+    executor: str | None = None,
+    scheduler: str | None = None,
+) -> None:
+    """Run the app until interrupted; ``executor``/``scheduler`` override the environment for batch jobs."""
+    import dataclasses
+
     import uvicorn
 
     from .main import create_app
+    from .settings import Settings
+
+    settings = Settings.from_env()
+    if executor is not None or scheduler is not None:
+        chosen = executor or ("dask" if scheduler else settings.executor)
+        settings = dataclasses.replace(
+            settings, executor=chosen, dask_scheduler=scheduler if chosen == "dask" else None
+        )
 
     if not is_loopback(host):
         sys.stderr.write(
             f"helidyn: warning: serving on {host}, reachable from other machines; "
             "set HELIDYN_API_TOKEN to protect endpoints that create or delete\n"
         )
-    uvicorn.run(create_app(), host=host, port=port, workers=1, log_level=log_level)
+    uvicorn.run(create_app(settings), host=host, port=port, workers=1, log_level=log_level)

@@ -323,7 +323,26 @@ def _cmd_serve(args: argparse.Namespace, out: TextIO) -> None:
         raise ModelError(
             f"the web service needs the 'web' extra (pip install 'helidyn[web]'): {error}", field="serve", value=None
         ) from None
-    serve(args.host, args.port)
+    if args.scheduler and args.executor == "local":
+        raise ModelError("--scheduler needs --executor dask", field="scheduler", value=args.scheduler)
+    serve(args.host, args.port, executor=args.executor, scheduler=args.scheduler)
+
+
+def _cmd_batch(args: argparse.Namespace, out: TextIO) -> None:
+    from .batch import run_batch_command
+
+    if args.scheduler and args.executor == "local":
+        raise ModelError("--scheduler needs --executor dask", field="scheduler", value=args.scheduler)
+    run_batch_command(
+        args.spec,
+        args.out,
+        args.executor or "local",
+        args.scheduler,
+        args.workers,
+        out,
+        sys.stderr,
+        progress=_ProgressBar("batch"),
+    )
 
 
 # --------------------------------------------------------------------------- parser
@@ -415,7 +434,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("serve", help="start the web app: REST API, docs, dashboard")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1, loopback only)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--executor", choices=("local", "dask"), help="batch jobs: local process pool (default) or dask")
+    p.add_argument("--scheduler", metavar="ADDR", help="dask scheduler address (tcp://host:port); none: a LocalCluster")
     p.set_defaults(run=_cmd_serve)
+
+    p = commands.add_parser("batch", help="run a batch job spec (JSON) without a server; CSV results")
+    p.add_argument("spec", metavar="SPEC.json", help="job spec file ('-' for standard input)")
+    p.add_argument(
+        "--out", metavar="FILE", help="results file: CSV, or JSON if it ends in .json (default: CSV on stdout)"
+    )
+    p.add_argument("--executor", choices=("local", "dask"), help="local process pool (default) or dask")
+    p.add_argument("--scheduler", metavar="ADDR", help="dask scheduler address (tcp://host:port); none: a LocalCluster")
+    p.add_argument("--workers", type=int, help="local processes or LocalCluster workers (default: one per CPU)")
+    p.set_defaults(run=_cmd_batch)
 
     p = commands.add_parser("demo", help="mode table and sweep summary of the reference stage")
     p.set_defaults(run=_cmd_demo)
