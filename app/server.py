@@ -35,9 +35,8 @@ def serve(
     settings = Settings.from_env()
     if executor is not None or scheduler is not None:
         chosen = executor or ("dask" if scheduler else settings.executor)
-        settings = dataclasses.replace(
-            settings, executor=chosen, dask_scheduler=scheduler if chosen == "dask" else None
-        )
+        address = (scheduler or settings.dask_scheduler) if chosen == "dask" else None
+        settings = dataclasses.replace(settings, executor=chosen, dask_scheduler=address)
 
     if not is_loopback(host):
         sys.stderr.write(

@@ -540,12 +540,16 @@ def _finite(value: float) -> float | None:
 
 def _analyse(system: GearSystem, analyses: Analyses) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    if analyses.modes:
-        out["frequencies_hz"] = modal_analysis(system).frequencies_hz.tolist()
     sweep = analyses.sweep
+    if analyses.modes and sweep is None:
+        out["frequencies_hz"] = modal_analysis(system).frequencies_hz.tolist()
     if sweep is not None:
         frequencies = sweep.frequencies_hz
         response = forced_response(system, frequencies, harmonics=sweep.harmonics)
+        if analyses.modes:
+            # The same numbers as modal_analysis (both from the system's cached elastic modes),
+            # without its classification, which the batch record does not keep.
+            out["frequencies_hz"] = response.natural_frequencies_hz.tolist()
         peaks: dict[str, Any] = {}
         if analyses.peaks:
             rms = {name: response.rms(name) for name in sweep.outputs}
@@ -963,7 +967,7 @@ class DaskExecutor(BatchExecutor):
     """
 
     def __init__(
-        self, scheduler: str | None = None, workers: int | None = None, connect_timeout_s: float = 30.0
+        self, scheduler: str | None = None, workers: int | None = None, connect_timeout_s: float = 10.0
     ) -> None:
         try:
             from distributed import Client, LocalCluster

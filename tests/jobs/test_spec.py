@@ -118,6 +118,17 @@ def test_run_case_equals_direct_library_calls() -> None:
     json.dumps(record, allow_nan=False)  # JSON-ready
 
 
+def test_modes_alone_equal_modal_analysis() -> None:
+    base = helidyn.four_pinion_stage()
+    record = run_case(base, {"support_scale": 0.5, "meshes.1.phase_deg": 90.0}, {"modes": True})
+    variant = helidyn.apply_parameters(base, {"support_scale": 0.5, "meshes.1.phase_deg": 90.0})
+    assert record == {
+        "status": "done",
+        "error": None,
+        "frequencies_hz": helidyn.modal_analysis(variant).frequencies_hz.tolist(),
+    }
+
+
 def test_curves_are_the_sweep() -> None:
     base = helidyn.reference_stage()
     record = run_case(base, {"asymmetry": 0.1}, {"modes": False, "sweep": {**SWEEP, "curves": True}})
