@@ -41,15 +41,8 @@ def free_port() -> int:
 
 def start_server(data_dir: Path, log: Path) -> tuple[subprocess.Popen[bytes], str]:
     port = free_port()
-    env = {
-        **os.environ,
-        "HELIDYN_DATA_DIR": str(data_dir),
-        "HELIDYN_VIEWER": "0",
-        "HELIDYN_BATCH_WORKERS": "2",
-    }
-    env.pop("HELIDYN_API_TOKEN", None)
-    env.pop("HELIDYN_DASK_SCHEDULER", None)
-    env.pop("HELIDYN_EXECUTOR", None)
+    env = {name: value for name, value in os.environ.items() if not name.startswith("HELIDYN_")}
+    env.update(HELIDYN_DATA_DIR=str(data_dir), HELIDYN_VIEWER="0", HELIDYN_BATCH_WORKERS="2")
     with log.open("ab") as sink:
         process = subprocess.Popen(
             [sys.executable, "-m", "helidyn", "serve", "--host", "127.0.0.1", "--port", str(port)],

@@ -6,6 +6,8 @@ import csv
 import io
 import itertools
 import json
+import os
+import signal
 from typing import Any
 
 import numpy as np
@@ -178,6 +180,30 @@ def test_local_executor_runs_every_case_once_with_direct_values() -> None:
         direct = run_case(spec.base, spec.case(record["index"]), spec.analyses)
         assert record == {"index": record["index"], "parameters": spec.case(record["index"]), **direct}
     assert sum(r["status"] == "failed" for r in records) == 4  # asymmetry 1.5
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs SIGKILL")
+def test_a_local_worker_killed_mid_job_costs_only_a_retry() -> None:
+    spec = JobSpec.from_dict(
+        {"random": {"n": 120, "seed": 8, "ranges": {"asymmetry": [0.0, 0.3]}}, "analyses": {"sweep": SWEEP}}
+    )
+    records: list[dict[str, Any]] = []
+    with LocalExecutor(workers=2) as executor:
+        for chunk in executor.run(spec, chunk_size=3):
+            if not records:  # after the first chunk: kill a worker that is busy with the next ones
+                first_pool = executor._get_pool()
+                os.kill(first_pool.submit(os.getpid).result(timeout=60), signal.SIGKILL)
+            records.extend(chunk)
+        assert executor._get_pool() is not first_pool  # the broken pool was replaced
+    assert sorted(r["index"] for r in records) == list(range(120))
+    assert all(r["status"] == "done" for r in records)
+    by_index = {r["index"]: r for r in records}
+    for i in range(0, 120, 11):
+        assert by_index[i] == {
+            "index": i,
+            "parameters": spec.case(i),
+            **run_case(spec.base, spec.case(i), spec.analyses),
+        }
 
 
 def test_csv_has_units_in_the_names_and_one_row_per_case() -> None:
