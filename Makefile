@@ -17,7 +17,7 @@ $(VENV)/.installed-web: pyproject.toml | $(BIN)/python
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install $(PIP_FLAGS) -e ".[web,test]"
+	$(BIN)/python -m pip install $(PIP_FLAGS) -e ".[web,test,dask]"
 	touch $@ $(VENV)/.installed-web
 
 run: $(VENV)/.installed-web

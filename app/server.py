@@ -43,4 +43,7 @@ def serve(
             f"helidyn: warning: serving on {host}, reachable from other machines; "
             "set HELIDYN_API_TOKEN to protect endpoints that create or delete\n"
         )
-    uvicorn.run(create_app(settings), host=host, port=port, workers=1, log_level=log_level)
+    # No permessage-deflate on websockets: the 3D viewer streams many small binary frames.
+    uvicorn.run(
+        create_app(settings), host=host, port=port, workers=1, log_level=log_level, ws_per_message_deflate=False
+    )
