@@ -22,7 +22,7 @@ def main() -> None:
     systems: list[helidyn.GearSystem] = []
 
     def new_system() -> None:
-        systems.append(helidyn.GearSystem.from_dict(data))
+        systems[:] = [helidyn.GearSystem.from_dict(data)]  # keep one: a growing heap slows the collector
 
     def analyse_latest() -> None:
         helidyn.modal_analysis(systems[-1])
