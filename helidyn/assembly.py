@@ -178,6 +178,16 @@ class Assembly:
         """e(t) of every mesh at mesh-cycle phases ωt, shape (*phase.shape, n_mesh)."""
         return transmission_error(self.te_coefficients, phase)
 
+    def mesh_active(self, omega2: _FloatArray, participation: _FloatArray) -> np.ndarray:
+        """Which modes some mesh deforms (``participation = V Φ``): mesh strain energy above round-off.
+
+        A mode below that is neither forced dynamically nor coupled by k(t); dropping it
+        changes no result beyond 1e-12.
+        """
+        energy = (self.mean_stiffness[:, None] * participation**2).sum(axis=0) / np.maximum(omega2, 1e-300)
+        result: np.ndarray = energy > 1e-24
+        return result
+
     def apply_symmetry(self, x: _FloatArray) -> _FloatArray:
         """``P x`` for the stage's 180° symmetry (rows of ``x`` are DOFs)."""
         if self.symmetry_perm is None or self.symmetry_sign is None:

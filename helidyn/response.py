@@ -251,8 +251,7 @@ class _Problem:
         assembly = system.assembly
         omega2, shapes = assembly.elastic_modes
         participation = assembly.mesh_vectors @ shapes
-        energy = (assembly.mean_stiffness[:, None] * participation**2).sum(axis=0) / np.maximum(omega2, 1e-300)
-        active = energy > 1e-24  # round-off level: dropping such a mode changes nothing at 1e-12
+        active = assembly.mesh_active(omega2, participation)
         passive = ~active
         s_plus = assembly.stiffness_amplitude * np.exp(1j * assembly.stiffness_phase_rad) / 2j
         te = assembly.te_coefficients  # (n_mesh, P+1)

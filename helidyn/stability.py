@@ -329,8 +329,7 @@ def floquet_stability(
     ka = assembly.mean_stiffness[:, None] * ratios[None, :]
     rho = np.zeros((ratios.size, f_hz.size))
     for omega2, participation in _mode_groups(system):
-        energy = (assembly.mean_stiffness[:, None] * participation**2).sum(axis=0) / np.maximum(omega2, 1e-300)
-        active = energy > 1e-24
+        active = assembly.mesh_active(omega2, participation)
         if active.any():
             # Split methods resonate when a mode turns by more than about a radian per step:
             # each frequency gets at least 2π·(ωn_max/ω) steps, in power-of-two bins.

@@ -41,6 +41,13 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 
+def _frequencies(body: SweepRequest | StabilityRequest) -> list[float]:
+    """The request's explicit ``frequencies_hz`` (validated), else ``n_points`` from ``f_min_hz`` to ``f_max_hz``."""
+    if body.frequencies_hz is not None:
+        return as_frequencies(body.frequencies_hz).tolist()
+    return linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points).tolist()
+
+
 @router.post("/modes", response_model=ModesResponse, responses=ERRORS, summary="Natural frequencies and modes")
 async def modes(body: ModesRequest, request: Request) -> JSONResponse:
     """Modal analysis of the mean-stiffness system: frequencies (Hz, ascending), mass-normalised shapes,
@@ -61,10 +68,7 @@ async def sweep(body: SweepRequest, request: Request) -> JSONResponse:
 
     def work(progress: Any) -> dict[str, Any]:
         system = system_of(body)
-        if body.frequencies_hz is not None:
-            frequencies = body.frequencies_hz
-        else:
-            frequencies = linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points).tolist()
+        frequencies = _frequencies(body)
         if len(frequencies) > limits.max_sweep_points:
             raise ModelError(
                 f"at most {limits.max_sweep_points} frequencies per request, got {len(frequencies)}",
@@ -140,10 +144,7 @@ async def stability(body: StabilityRequest, request: Request) -> JSONResponse:
 
     def work(progress: Any) -> dict[str, Any]:
         system = system_of(body)
-        if body.frequencies_hz is not None:
-            frequencies = as_frequencies(body.frequencies_hz).tolist()
-        else:
-            frequencies = linear_frequencies(body.f_min_hz, body.f_max_hz, body.n_points).tolist()
+        frequencies = _frequencies(body)
         cells = len(frequencies) * len(body.ka_ratios)
         if cells > limits.max_stability_cells:
             raise ModelError(
