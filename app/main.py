@@ -110,7 +110,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             return method_not_allowed(app, "/" + path)
         return await files.get_response(path, request.scope)
 
-    app.add_middleware(GZipMiddleware, minimum_size=1024)
+    # Level 1: a sweep answer (~115 kB of numbers) compresses to 53 kB in ~1 ms, against 50 kB in
+    # ~12 ms at Starlette's default level 9 -- on a slider drag the time matters more than 3 kB.
+    app.add_middleware(GZipMiddleware, minimum_size=1024, compresslevel=1)
     if settings.cors_origins:
         app.add_middleware(
             CORSMiddleware,

@@ -1,6 +1,7 @@
 """Dashboard latency: an input on the asymmetry slider -> the RMS sweep plot updated, in headless chromium.
 
-Starts the app on 127.0.0.1 (``tests/live_server.py``), opens the dashboard, waits until the page
+Starts ``helidyn serve`` in its own process on a free 127.0.0.1 port (as ``make run`` does;
+``--viewer`` switches the 3D viewer on, as it is by default there), opens the dashboard, waits until the page
 is idle, then makes ``--changes`` slider changes with the keyboard (ArrowRight: e = 0.01, 0.02,
 ...), each once the previous one has been drawn.  The time is measured in the browser by the page
 itself (``window.helidyn.lastRenderMs``): from the input event's timestamp to the plot redrawn
@@ -12,7 +13,7 @@ grid, so those values come from the page's cache; the summary gives both.
 Targets: p50 <= 100 ms, p95 <= 250 ms.  The machine is shared: the load average is printed with
 the numbers.
 
-    .venv/bin/python bench/dashboard_latency.py [--changes 30] [--points 500] [--drag]
+    .venv/bin/python bench/dashboard_latency.py [--changes 30] [--points 500] [--viewer] [--drag]
 """
 
 from __future__ import annotations
@@ -27,9 +28,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from helidyn_app import Settings  # noqa: E402
+from bench._server import served  # noqa: E402
 from tests.browser.conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
-from tests.live_server import live_server  # noqa: E402
 
 WAIT_MS = 30_000
 
@@ -99,6 +99,7 @@ def main() -> None:
     parser.add_argument("--changes", type=int, default=30)
     parser.add_argument("--points", type=int, default=500, choices=[250, 500, 1000, 2000])
     parser.add_argument("--viewport", default="1440x900")
+    parser.add_argument("--viewer", action="store_true", help="serve with the 3D viewer on (its panel shown)")
     parser.add_argument("--drag", action="store_true", help="also measure a rapid drag (coalesced requests)")
     args = parser.parse_args()
     if args.changes > 50:
@@ -107,7 +108,8 @@ def main() -> None:
 
     from playwright.sync_api import sync_playwright
 
-    with live_server(Settings()) as url, sync_playwright() as playwright:
+    env = {"HELIDYN_VIEWER": "1" if args.viewer else "0"}
+    with served(env) as (url, _pid), sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport={"width": width, "height": height})
