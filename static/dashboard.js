@@ -1221,6 +1221,7 @@
     if (key === 'asymmetry') state.eMarkerDirty = true; // moved after the sweep is drawn
     else if (key !== 'thOutput') schedulePeak();
     if (system || key === 'asymmetry') resyncViewer();
+    analysesChanged();
   }
 
   // ------------------------------------------------------------------ loading systems
@@ -1242,6 +1243,7 @@
     for (const c of channels) c.reset();
     state.peakAfterSweep = true; // the study starts once the first sweep is drawn
     resyncViewer();
+    analysesLoaded();
   }
 
   async function choosePreset(name) {
@@ -1301,6 +1303,719 @@
     const e = body && 'asymmetry' in body ? `-e${body.asymmetry}` : '';
     return `helidyn-sweep-${(state.base.name || 'stage').replace(/[^A-Za-z0-9_-]+/g, '_')}${e}.${ext}`;
   };
+
+  // ------------------------------------------------------------------ analyses: stability map, Campbell, study
+  // Requests of their own, outside the live channels: the stability map and the study run when their
+  // Compute button is pressed, the Campbell diagram a moment after the stage changes (only while it is
+  // on screen).  Each keeps at most one request (a newer one aborts the older: latest wins) and its last
+  // answer; when the request the controls describe now differs from the one answered, the panel is
+  // greyed with a note.
+  const STABILITY_CELLS_MAX = 40000; // the server's max_stability_cells; the grid choices stay below it (80 × 400)
+  const STABILITY_DECADES = 2; // colour scale below ρ = 1: log10 ρ over 2 decades (ρ ≤ 0.01 at its end)
+  const STUDY_PEAK_POINTS = 500; // sweep points per value of a peaks study (at most the sweep's own)
+  const CAMPBELL_POINTS = 200;
+  const CAMPBELL_DEBOUNCE_MS = 300;
+  const CURRENT_COLOR = '#0f766e';
+
+  /** Study parameters (the names of helidyn's parameter vocabulary); values shown in `unit`, sent × `si`. */
+  const STUDY_PARAMS = [
+    { name: 'helix_angle_deg', key: 'helix', label: 'Helix angle β', axis: 'Helix angle β (°)', unit: '°', from: 0, to: 45, n: 19, log: false },
+    { name: 'support_scale', key: 'supportScale', label: 'Bearing stiffness scale', axis: 'Bearing stiffness scale (×)', unit: '×', from: 0.1, to: 10, n: 21, log: true },
+    { name: 'mean_stiffness_n_per_m', key: 'km', label: 'Mean mesh stiffness km', axis: 'Mean mesh stiffness k<sub>m</sub> (N/µm)', unit: 'N/µm', si: N_PER_UM, from: 50, to: 1000, n: 21, log: true },
+    { name: 'ka_over_km', key: 'kaRatio', label: 'Stiffness variation ka/km', axis: 'k<sub>a</sub>/k<sub>m</sub> (–)', unit: '–', from: 0, to: 0.5, n: 21, log: false },
+    { name: 'damping_ratio', key: 'zeta', label: 'Damping ratio ζ', axis: 'Damping ratio ζ (–)', unit: '–', from: 0.005, to: 0.1, n: 21, log: true },
+    { name: 'asymmetry', key: 'asymmetry', label: 'Torque asymmetry e', axis: 'Torque asymmetry e (–)', unit: '–', from: 0, to: 0.5, n: 11, log: false, twoInputs: true },
+  ];
+  const studyParam = (name) => STUDY_PARAMS.find((p) => p.name === name) || STUDY_PARAMS[0];
+
+  const newJob = (path) => ({ path, ctrl: null, seq: 0, busy: false, key: null, body: null, answer: null, sentKey: null, errors: [], errorKind: null, failedKey: null, timer: 0, ms: 0 });
+  const jobs = { stability: newJob('/api/stability'), campbell: newJob('/api/campbell'), study: newJob('/api/study') };
+  /** The panel's controls (element ids); their errors go to `${id}-error`. */
+  const PANEL_CONTROLS = {
+    stability: ['stab-ka-max', 'stab-rows', 'stab-f-min', 'stab-f-max', 'stab-points'],
+    campbell: ['cb-speed-min', 'cb-speed-max', 'cb-orders'],
+    study: ['study-param', 'study-from', 'study-to', 'study-count'],
+  };
+  const studyState = { memory: {} }; // per parameter: the range last entered
+
+  Object.assign(hook.renders, { stability: 0, campbell: 0, study: 0 });
+  Object.assign(hook, {
+    lastStability: null, lastStabilityRequest: null,
+    lastCampbell: null, lastCampbellRequest: null,
+    lastStudy: null, lastStudyRequest: null,
+  });
+  const liveInFlight = hook.inFlight;
+  hook.inFlight = () => liveInFlight() + Object.values(jobs).filter((j) => j.busy).length;
+
+  const numberIn = (id) => {
+    const text = document.getElementById(id).value.trim();
+    return text === '' ? NaN : Number(text);
+  };
+  const round12 = (v) => Number(v.toPrecision(12));
+  const systemKey = (body) => JSON.stringify([body.system, body.asymmetry ?? null]);
+
+  /** The current system with one control back at the loaded file's value (the analysis sets it itself). */
+  function analysisWithout(key, extra) {
+    if (!state.base) return null;
+    const saved = state.params[key];
+    state.params[key] = state.initial[key];
+    try {
+      return analysis(extra);
+    } finally {
+      state.params[key] = saved;
+    }
+  }
+
+  // ---- request bodies: {body} or {local: [{id, msg}]} (a field that is not a number: nothing is sent)
+  function stabilityBody() {
+    const sweep = $('#stab-f-sweep').checked;
+    const kaMax = numberIn('stab-ka-max');
+    const rows = Number($('#stab-rows').value);
+    const n = Number($('#stab-points').value);
+    const fMin = sweep ? state.sweepCfg.fMin : numberIn('stab-f-min');
+    const fMax = sweep ? state.sweepCfg.fMax : numberIn('stab-f-max');
+    const local = [];
+    if (!Number.isFinite(kaMax)) local.push({ id: 'stab-ka-max', msg: 'enter a number' });
+    if (!sweep && !Number.isFinite(fMin)) local.push({ id: 'stab-f-min', msg: 'enter a number' });
+    if (!sweep && !Number.isFinite(fMax)) local.push({ id: 'stab-f-max', msg: 'enter a number' });
+    if (local.length) return { local };
+    if (!Number.isFinite(fMin) || !Number.isFinite(fMax)) return { local: [], elsewhere: true };
+    const ka = Array.from({ length: rows }, (_, i) => round12((kaMax * (i + 1)) / rows));
+    // ka = ratio × km replaces the meshes' amplitudes: the k_a/k_m control does not enter the map
+    const body = analysisWithout('kaRatio', { f_min_hz: fMin, f_max_hz: fMax, n_points: n, ka_ratios: ka });
+    return body ? { body } : { local: [], elsewhere: true };
+  }
+
+  function campbellBody() {
+    const lo = numberIn('cb-speed-min');
+    const hi = numberIn('cb-speed-max');
+    const local = [];
+    if (!Number.isFinite(lo)) local.push({ id: 'cb-speed-min', msg: 'enter a number' });
+    if (!Number.isFinite(hi)) local.push({ id: 'cb-speed-max', msg: 'enter a number' });
+    if (local.length) return { local };
+    const k = Number($('#cb-orders').value);
+    const body = analysis({ speed_min_rpm: lo, speed_max_rpm: hi, orders: Array.from({ length: k }, (_, i) => i + 1), n_points: CAMPBELL_POINTS });
+    return body ? { body } : { local: [], elsewhere: true };
+  }
+
+  function studyValues() {
+    const from = numberIn('study-from');
+    const to = numberIn('study-to');
+    const count = numberIn('study-count');
+    const log = $('#study-log').checked;
+    const local = [];
+    if (!Number.isFinite(from)) local.push({ id: 'study-from', msg: 'enter a number' });
+    if (!Number.isFinite(to)) local.push({ id: 'study-to', msg: 'enter a number' });
+    if (!Number.isInteger(count) || count < 1) local.push({ id: 'study-count', msg: 'enter a whole number ≥ 1' });
+    if (!local.length && log && !(from > 0 && to > 0)) local.push({ id: from > 0 ? 'study-to' : 'study-from', msg: 'log spacing needs values > 0' });
+    if (local.length) return { local };
+    const values = Array.from({ length: count }, (_, i) => {
+      const t = count === 1 ? 0 : i / (count - 1);
+      return round12(log ? from * Math.pow(to / from, t) : from + (to - from) * t);
+    });
+    return { values, log };
+  }
+
+  function studyBody() {
+    const p = studyParam($('#study-param').value);
+    const grid = studyValues();
+    if (grid.local) return grid;
+    const peaks = $('#study-peaks').checked;
+    const extra = { parameter: p.name, values: grid.values.map((v) => (p.si ? round12(v * p.si) : v)), analyses: peaks ? ['modes', 'peaks'] : ['modes'] };
+    if (peaks) {
+      const cfg = state.sweepCfg;
+      if (![cfg.fMin, cfg.fMax].every(Number.isFinite)) return { local: [], elsewhere: true };
+      Object.assign(extra, { f_min_hz: cfg.fMin, f_max_hz: cfg.fMax, n_points: Math.min(cfg.n, STUDY_PEAK_POINTS), outputs: state.outputs.slice() });
+    }
+    // the study sets the parameter itself: its own control stays out of the request
+    const body = analysisWithout(p.key, extra);
+    return body ? { body, param: p, log: grid.log } : { local: [], elsewhere: true };
+  }
+  const BODIES = { stability: stabilityBody, campbell: campbellBody, study: studyBody };
+
+  // ---- errors: beside the panel's control that `loc` names, else in the panel (and beside a
+  // parameter control in the sidebar when `loc` names one)
+  function panelControlFor(name, loc, item, body) {
+    const p = loc[0] === 'body' ? loc.slice(1) : loc.slice();
+    if (p.length !== 1) return null;
+    const field = p[0];
+    if (name === 'stability') {
+      return { ka_ratios: 'stab-ka-max', f_min_hz: 'stab-f-min', f_max_hz: 'stab-f-max', n_points: 'stab-points', frequencies_hz: 'stab-points' }[field] || null;
+    }
+    if (name === 'campbell') return { speed_min_rpm: 'cb-speed-min', speed_max_rpm: 'cb-speed-max', orders: 'cb-orders' }[field] || null;
+    if (field === 'parameter') return 'study-param';
+    if (field === 'n_points') return 'study-count'; // values × sweep points: fewer values
+    if (field === 'values') {
+      if (/^too_(long|short)$/.test(item.type || '')) return 'study-count';
+      return body && body.values.length > 1 && item.input === body.values[body.values.length - 1] ? 'study-to' : 'study-from';
+    }
+    return null;
+  }
+
+  function apiItemsFor(name, err, body) {
+    if (!(err instanceof ApiError) || !err.items.length) return [{ msg: err.message, text: err.message }];
+    return err.items.map((d) => {
+      const loc = Array.isArray(d.loc) ? d.loc : [];
+      const id = panelControlFor(name, loc, d, body);
+      if (id) return { id, msg: d.msg };
+      const key = controlForLoc(loc);
+      return { key, msg: d.msg, text: `${locText(loc) || 'input'}: ${d.msg}` };
+    });
+  }
+
+  /** kind: 'local' (not a number), 'api' (a 4xx answer to `failedKey`), 'server' (5xx, unreachable). */
+  function setPanelErrors(name, items, kind, failedKey) {
+    const job = jobs[name];
+    if (!items.length && !job.errors.length) return;
+    job.errors = items;
+    job.errorKind = items.length ? kind : null;
+    job.failedKey = failedKey ?? null;
+    const byId = new Map();
+    const loose = [];
+    for (const it of items) {
+      if (it.id) byId.set(it.id, [...(byId.get(it.id) || []), it.msg]);
+      else loose.push(it.text || it.msg);
+    }
+    for (const id of PANEL_CONTROLS[name]) {
+      const msgs = byId.get(id) || [];
+      const box = document.getElementById(id + '-error');
+      box.textContent = msgs.join(' · ');
+      box.title = box.textContent;
+      const input = document.getElementById(id);
+      if (msgs.length) input.setAttribute('aria-invalid', 'true');
+      else input.removeAttribute('aria-invalid');
+    }
+    const msg = document.getElementById(name + '-msg');
+    msg.innerHTML = loose.map((t) => `<div>${esc(t)}</div>`).join('');
+    msg.hidden = loose.length === 0;
+    // sidebar controls that `loc` names show it too; any input error shows in the status line
+    setErrors(name, kind === 'server' ? [] : items.map((it) => ({ key: it.key || 'panel-' + name, msg: it.msg })));
+    refreshStale(name);
+  }
+
+  function refreshStale(name) {
+    const job = jobs[name];
+    const made = BODIES[name]();
+    const key = made.body ? JSON.stringify(made.body) : null;
+    let note = '';
+    if (job.answer) {
+      if (job.errorKind === 'local' || job.errorKind === 'api' || !made.body) note = 'Showing the last valid result: correct the highlighted input.';
+      else if (name !== 'campbell' && key !== job.key) {
+        note = systemKey(made.body) === systemKey(job.body)
+          ? 'The settings changed after this was computed: press Compute.'
+          : 'The stage changed after this was computed: press Compute.';
+      }
+    }
+    const panel = document.getElementById('panel-' + name);
+    if (panel.classList.contains('stale') !== !!note) panel.classList.toggle('stale', !!note);
+    const box = document.getElementById(name + '-stale');
+    if (box.textContent !== note) box.textContent = note;
+    box.hidden = !note;
+    return { made, key };
+  }
+
+  /** Controls or the stage changed: re-check local input, drop errors about values since replaced, restyle. */
+  function refreshPanel(name) {
+    const job = jobs[name];
+    const made = BODIES[name]();
+    if (made.local && made.local.length) {
+      setPanelErrors(name, made.local, 'local');
+    } else if (job.errorKind === 'local' ||
+      ((job.errorKind === 'api' || job.errorKind === 'server') && (!made.body || JSON.stringify(made.body) !== job.failedKey))) {
+      setPanelErrors(name, [], null);
+    }
+    refreshStale(name);
+    if (name === 'stability') {
+      const rows = Number($('#stab-rows').value);
+      const n = Number($('#stab-points').value);
+      if (!job.busy) $('#stability-cells').textContent = `${rows} × ${n} = ${rows * n} cells`;
+    }
+  }
+
+  // ---- running
+  const DRAWS = {};
+  async function runAnalysis(name) {
+    const job = jobs[name];
+    const made = BODIES[name]();
+    if (!made.body) {
+      if (made.local && made.local.length) setPanelErrors(name, made.local, 'local');
+      else setPanelErrors(name, [{ msg: 'correct the highlighted input first', text: 'Correct the highlighted input first.' }], 'local');
+      return;
+    }
+    if (job.ctrl) job.ctrl.abort(); // latest wins
+    const ctrl = (job.ctrl = new AbortController());
+    const seq = ++job.seq;
+    const key = JSON.stringify(made.body);
+    job.sentKey = key;
+    job.busy = true;
+    busyLook(name, true, made.body);
+    setStatus();
+    const t0 = performance.now();
+    try {
+      const answer = await api(job.path, made.body, ctrl.signal);
+      if (seq !== job.seq) return;
+      Object.assign(job, { answer, body: made.body, key, ms: performance.now() - t0, param: made.param || null, log: !!made.log });
+      setPanelErrors(name, [], null);
+      await plotlyReady;
+      await drawWhenVisible('panel-' + name, DRAWS[name]);
+    } catch (err) {
+      if (seq !== job.seq || isAbort(err)) return;
+      if (err instanceof ApiError && err.status >= 400 && err.status < 500) setPanelErrors(name, apiItemsFor(name, err, made.body), 'api', key);
+      else setPanelErrors(name, [{ msg: err.message, text: err instanceof ApiError ? `server: ${err.message}` : 'server unreachable' }], 'server', key);
+    } finally {
+      if (seq === job.seq) {
+        job.busy = false;
+        job.ctrl = null;
+        busyLook(name, false);
+        setStatus();
+        refreshPanel(name);
+      }
+    }
+  }
+
+  function busyLook(name, busy, body) {
+    const panel = document.getElementById('panel-' + name);
+    panel.setAttribute('aria-busy', String(busy));
+    const button = document.getElementById(name + '-compute');
+    if (button) button.textContent = busy ? 'Computing…' : 'Compute';
+    if (name === 'stability' && busy) $('#stability-cells').textContent = `computing ${body.ka_ratios.length * body.n_points} cells…`;
+  }
+
+  /** Campbell: a moment after the last change, when on screen and the live sweep has gone first. */
+  function scheduleCampbell(delay = CAMPBELL_DEBOUNCE_MS) {
+    const job = jobs.campbell;
+    clearTimeout(job.timer);
+    job.timer = setTimeout(() => drawWhenVisible('panel-campbell', campbellIfChanged), delay);
+  }
+  async function campbellIfChanged() {
+    const made = campbellBody();
+    if (made.body && JSON.stringify(made.body) === jobs.campbell.sentKey) return; // asked already (answered or failed)
+    for (let i = 0; i < 50 && !sweepChannel.idle(); i++) await sleep(10);
+    await runAnalysis('campbell');
+  }
+
+  let analysesTimer = 0;
+  /** Called by changed(): anything may have moved. */
+  function analysesChanged() {
+    clearTimeout(analysesTimer);
+    analysesTimer = setTimeout(() => {
+      syncStabilityRange();
+      for (const name of Object.keys(jobs)) refreshPanel(name);
+      moveCurrentMarkers();
+    }, 120);
+    scheduleCampbell();
+  }
+
+  /** Called by loadSystem(): a new stage drops what is in flight for the old one. */
+  function analysesLoaded() {
+    for (const [name, job] of Object.entries(jobs)) {
+      if (job.ctrl) job.ctrl.abort();
+      job.seq += 1;
+      job.ctrl = null;
+      job.busy = false;
+      job.sentKey = null;
+      busyLook(name, false);
+      setPanelErrors(name, [], null);
+    }
+    fillStudyParams();
+    analysesChanged();
+  }
+
+  function syncStabilityRange() {
+    if (!$('#stab-f-sweep').checked) return;
+    for (const [id, v] of [['stab-f-min', state.sweepCfg.fMin], ['stab-f-max', state.sweepCfg.fMax]]) {
+      const text = inputText(v);
+      const input = document.getElementById(id);
+      if (input.value !== text) input.value = text;
+    }
+  }
+
+  // ---- the stability map
+  /** Colour coordinate of ρ: log10 ρ scaled to [-1, 0] below ρ = 1 (over 2 decades) and to [0, 1] above (up to the largest ρ). */
+  const stabilityTop = (rhoMax) => Math.max(Math.log10(Math.max(rhoMax, 1)), Math.log10(1.01));
+  function stabilityZ(rho, top) {
+    const l = Math.log10(rho);
+    return l <= 0 ? Math.max(l / STABILITY_DECADES, -1) : Math.min(l / top, 1);
+  }
+  const STABILITY_COLORS = [
+    [0, '#173a6a'], [0.2, '#2f5f9c'], [0.36, '#6f9bd0'], [0.46, '#c3d6ec'], [0.5, '#f4f6f9'],
+    [0.5, '#fde2c4'], [0.62, '#f8a864'], [0.78, '#e8590c'], [0.9, '#b42318'], [1, '#7a1408'],
+  ];
+
+  /** Tongues of the answer grouped by origin: onset (lowest ka/km), frequency span and largest ρ. */
+  function tongueGroups(answer) {
+    const groups = new Map();
+    for (const t of answer.tongues) {
+      const g = groups.get(t.origin);
+      if (!g) {
+        groups.set(t.origin, { origin: t.origin, at: t.origin_frequency_hz, onset: t.ka_over_km, onsetF: 0.5 * (t.f_low_hz + t.f_high_hz), lo: t.f_low_hz, hi: t.f_high_hz, rho: t.max_spectral_radius, top: t.ka_over_km, topF: 0.5 * (t.f_low_hz + t.f_high_hz) });
+        continue;
+      }
+      if (t.ka_over_km < g.onset) Object.assign(g, { onset: t.ka_over_km, onsetF: 0.5 * (t.f_low_hz + t.f_high_hz) });
+      if (t.ka_over_km >= g.top) Object.assign(g, { top: t.ka_over_km, topF: 0.5 * (t.f_low_hz + t.f_high_hz) });
+      g.lo = Math.min(g.lo, t.f_low_hz);
+      g.hi = Math.max(g.hi, t.f_high_hz);
+      g.rho = Math.max(g.rho, t.max_spectral_radius);
+    }
+    return [...groups.values()].sort((a, b) => a.onset - b.onset || b.rho - a.rho);
+  }
+  const originHtml = (label) => esc(label).replace(/f(\d+)/g, 'f<sub>$1</sub>');
+
+  function kaMarker() {
+    const v = state.params.kaRatio;
+    if (!Number.isFinite(v)) return [];
+    return [{
+      type: 'line', xref: 'paper', x0: 0, x1: 1, yref: 'y', y0: v, y1: v, line: { color: CURRENT_COLOR, width: 1.6, dash: 'dash' },
+      label: { text: `current k<sub>a</sub>/k<sub>m</sub> = ${sig(v, 3)}`, textposition: 'end', yanchor: 'bottom', padding: 3, font: { size: 11, color: CURRENT_COLOR } },
+    }];
+  }
+
+  async function renderStability() {
+    await plotlyReady;
+    const job = jobs.stability;
+    const s = job.answer;
+    const div = $('#stability-plot');
+    const note = div.querySelector('.panel-msg');
+    if (note) note.remove();
+    const rhoMax = Math.max(...s.spectral_radius.map((row) => Math.max(...row)));
+    const top = stabilityTop(rhoMax);
+    const z = s.spectral_radius.map((row) => row.map((r) => stabilityZ(r, top)));
+    const ticks = [[0.01, '≤ 0.01'], [0.1, '0.1'], [0.5, '0.5'], [1, '1']];
+    const above = [1.002, 1.005, 1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2, 3, 5, 10].filter((r) => Math.log10(r) >= 0.2 * top && Math.log10(r) <= top * 1.0001);
+    const picks = above.length <= 3 ? above : [above[0], above[Math.floor(above.length / 2)], above[above.length - 1]];
+    for (const r of picks) ticks.push([r, String(r)]);
+    const ka = s.ka_over_km;
+    const step = ka.length > 1 ? ka[1] - ka[0] : ka[0];
+    const traces = [
+      {
+        type: 'heatmap', x: s.frequency_hz, y: ka, z, customdata: s.spectral_radius, zmin: -1, zmax: 1, colorscale: STABILITY_COLORS,
+        hovertemplate: 'f<sub>mesh</sub> %{x:.1f} Hz · k<sub>a</sub>/k<sub>m</sub> %{y:.4~f}<br>ρ = %{customdata:.4f}<extra></extra>',
+        colorbar: {
+          title: { text: 'ρ', side: 'top' }, tickvals: ticks.map(([r]) => stabilityZ(r, top)), ticktext: ticks.map(([, t]) => t),
+          thickness: 12, len: 1, outlinewidth: 0, ticks: 'outside', ticklen: 3, x: 1.01, xpad: 4,
+        },
+      },
+      {
+        type: 'contour', x: s.frequency_hz, y: ka, z, autocontour: false, contours: { start: 0, end: 0, size: 1, coloring: 'none' },
+        line: { color: '#101828', width: 1.5 }, showscale: false, hoverinfo: 'skip', name: 'ρ = 1',
+      },
+    ];
+    const groups = tongueGroups(s);
+    const annotations = groups.slice(0, 8).map((g, i) => ({
+      x: g.onsetF, y: g.onset, xref: 'x', yref: 'y', text: originHtml(g.origin), showarrow: true, arrowhead: 0, arrowwidth: 1,
+      arrowcolor: '#475467', ax: 0, ay: i % 2 ? 34 : 22, font: { size: 11, color: '#101828' }, bgcolor: 'rgba(255,255,255,0.85)', borderpad: 1,
+    }));
+    const lo = s.frequency_hz[0];
+    const hi = s.frequency_hz[s.frequency_hz.length - 1];
+    await Plotly.react('stability-plot', traces, layoutBase({
+      hovermode: 'closest',
+      xaxis: { ...AXIS, title: { text: 'Mesh frequency (Hz)', standoff: 6 }, range: [lo, hi], showgrid: false },
+      yaxis: { ...AXIS, title: { text: 'k<sub>a</sub>/k<sub>m</sub> (–)', standoff: 8 }, range: [Math.max(0, ka[0] - step / 2), ka[ka.length - 1] + step / 2], showgrid: false },
+      margin: { l: 62, r: 10, t: 30, b: 44 },
+      shapes: kaMarker(),
+      annotations,
+      showlegend: false,
+    }), plotConfig('helidyn-stability-map'));
+    renderTongues(groups, rhoMax);
+    const b = job.body;
+    $('#stability-sub').innerHTML = `${ka.length} × ${s.frequency_hz.length} cells · ${sig(b.f_min_hz)}–${sig(b.f_max_hz)} Hz · k<sub>a</sub>/k<sub>m</sub> ${sig(ka[0], 3)}–${sig(ka[ka.length - 1], 3)} · largest ρ = ${fixed(rhoMax, 4)} · black line: ρ = 1 · dashed: current k<sub>a</sub>/k<sub>m</sub> · ${Math.round(job.ms)} ms`;
+    hook.lastStability = s;
+    hook.lastStabilityRequest = b;
+    hook.renders.stability += 1;
+  }
+
+  function renderTongues(groups, rhoMax) {
+    const tbody = $('#stability-tongues tbody');
+    const current = state.params.kaRatio;
+    if (!groups.length) {
+      tbody.innerHTML = `<tr><td colspan="5" class="empty">No unstable cell on this grid (largest ρ = ${fixed(rhoMax, 4)}).</td></tr>`;
+      return;
+    }
+    tbody.innerHTML = groups.map((g) => {
+      const reached = Number.isFinite(current) && g.onset <= current + 1e-12;
+      return `<tr class="${reached ? 'reached' : ''}"${reached ? ' title="unstable at the current ka/km"' : ''}>
+        <td class="origin">${originHtml(g.origin)}</td><td class="num">${fixed(g.at, 1)}</td><td class="num">${sig(g.onset, 4)}</td>
+        <td class="num">${fixed(g.lo, 0)}–${fixed(g.hi, 0)}</td><td class="num">${fixed(g.rho, 4)}</td></tr>`;
+    }).join('');
+  }
+
+  // ---- the Campbell diagram
+  const orderText = (c) => (c.source === 'mesh' ? `mesh ${c.order}×` : `${c.source} ${c.order}×`);
+
+  async function renderCampbell() {
+    await plotlyReady;
+    const job = jobs.campbell;
+    const c = job.answer;
+    const div = $('#campbell-plot');
+    const note = div.querySelector('.panel-msg');
+    if (note) note.remove();
+    const speed = c.speed_rpm;
+    const lo = speed[0];
+    const hi = speed[speed.length - 1];
+    const fn = c.natural_frequencies_hz;
+    const fTop = Math.max(...fn) * 1.08;
+    const xs = Array.from({ length: 11 }, (_, i) => lo + ((hi - lo) * i) / 10);
+    const traces = [];
+    for (const cls of ['A', 'B', null]) {
+      for (const kind of ['mesh', 'bearing']) {
+        const idx = fn.map((_, i) => i).filter((i) => c.symmetry[i] === cls && c.kind[i] === kind);
+        if (!idx.length) continue;
+        const group = cls ? `Type ${cls}` : 'unclassified';
+        traces.push({
+          type: 'scatter', mode: 'lines', name: `${group} modes`, showlegend: false, // the panel header has their legend
+          x: idx.flatMap(() => [...xs, null]), y: idx.flatMap((i) => [...xs.map(() => fn[i]), null]),
+          customdata: idx.flatMap((i) => [...xs.map(() => i + 1), null]),
+          line: { color: TYPE_COLOR[cls], width: kind === 'mesh' ? 1.5 : 1, dash: kind === 'mesh' ? 'dash' : 'dot' },
+          opacity: kind === 'mesh' ? 0.8 : 0.55,
+          hovertemplate: `mode %{customdata} · %{y:.1f} Hz · ${group}, ${kind}<extra></extra>`,
+        });
+      }
+    }
+    const annotations = [];
+    const lineEnd = (f) => {
+      const f0 = f[0];
+      const f1 = f[f.length - 1];
+      return f1 <= fTop ? { x: hi, y: f1, xanchor: 'right', yanchor: 'bottom' } : { x: lo + ((hi - lo) * (fTop - f0)) / (f1 - f0), y: fTop, xanchor: 'right', yanchor: 'top' };
+    };
+    Object.entries(c.mesh_order_hz).forEach(([k, f], i) => {
+      traces.push({
+        type: 'scatter', mode: 'lines', name: 'mesh orders k·N·n/60', legendgroup: 'orders', showlegend: i === 0,
+        x: speed, y: f, line: { color: '#1f2937', width: 1.6 }, hovertemplate: `mesh ${k}× · %{x:.0f} rpm → %{y:.1f} Hz<extra></extra>`,
+      });
+      if (f[0] < fTop) annotations.push({ ...lineEnd(f), text: `${k}×`, showarrow: false, font: { size: 11, color: '#1f2937' }, xshift: -2 });
+    });
+    const shafts = Object.entries(c.shaft_order_hz);
+    shafts.forEach(([gear, f], i) => {
+      traces.push({
+        type: 'scatter', mode: 'lines', name: 'shaft orders', legendgroup: 'shaft', showlegend: i === 0,
+        x: speed, y: f, line: { color: '#98a2b3', width: 1 }, hovertemplate: `shaft ${esc(gear)} · %{y:.1f} Hz<extra></extra>`,
+      });
+    });
+    // crossings, marker area by the mesh force the mode carries there (open: none, or round-off)
+    const fMax = Math.max(0, ...c.crossings.map((x) => x.excitation_n));
+    const excited = (x) => x.excitation_n > 1e-9 * fMax;
+    for (const cls of ['A', 'B', null]) {
+      const rows = c.crossings.map((x, rank) => ({ ...x, rank })).filter((x) => x.symmetry === cls);
+      if (!rows.length) continue;
+      traces.push({
+        type: 'scatter', mode: 'markers', name: `crossing, ${cls ? 'Type ' + cls : 'unclassified'}`, legendgroup: 'crossings', showlegend: false,
+        x: rows.map((x) => x.speed_rpm), y: rows.map((x) => x.frequency_hz),
+        customdata: rows.map((x) => [x.rank + 1, x.mode_index + 1, orderText(x), excited(x) ? sig(x.excitation_n, 4) : '0']),
+        marker: {
+          color: TYPE_COLOR[cls], size: rows.map((x) => (fMax > 0 ? 6 + 12 * Math.sqrt(x.excitation_n / fMax) : 7)),
+          symbol: rows.map((x) => (excited(x) ? 'circle' : 'circle-open')), line: { color: '#ffffff', width: 0.8 },
+        },
+        hovertemplate: '#%{customdata[0]} · mode %{customdata[1]} × %{customdata[2]}<br>%{x:.0f} rpm · %{y:.1f} Hz · %{customdata[3]} N<extra></extra>',
+      });
+    }
+    await Plotly.react('campbell-plot', traces, layoutBase({
+      hovermode: 'closest',
+      xaxis: { ...AXIS, title: { text: 'Input speed (rpm)', standoff: 6 }, range: [lo, hi] },
+      yaxis: { ...AXIS, title: { text: 'Frequency (Hz)', standoff: 8 }, range: [0, fTop] },
+      annotations,
+      uirevision: `${lo}|${hi}`,
+    }), plotConfig('helidyn-campbell'));
+    renderCrossings(c, fMax);
+    const pinion = gearOf(job.body.system, inputGears(job.body.system)[0]);
+    const n = pinion && pinion.teeth ? ` (N = ${pinion.teeth})` : '';
+    $('#campbell-sub').textContent = `${sig(lo, 5)}–${sig(hi, 5)} rpm of the first input gear · mesh orders k·N·n/60${n} · ${c.crossings.length} crossings · marker size: mesh force`;
+    hook.lastCampbell = c;
+    hook.lastCampbellRequest = job.body;
+    hook.renders.campbell += 1;
+  }
+
+  /** Forces below 1e-9 of the largest are round-off (a symmetric stage does not excite Type A modes). */
+  function renderCrossings(c, fMax) {
+    const tbody = $('#campbell-table tbody');
+    if (!c.crossings.length) {
+      tbody.innerHTML = '<tr><td colspan="9" class="empty">No order line meets a natural frequency in this speed range.</td></tr>';
+      return;
+    }
+    tbody.innerHTML = c.crossings.map((x, i) => {
+      const cls = x.symmetry ? x.symmetry.toLowerCase() : 'n';
+      const excited = x.excitation_n > 1e-9 * fMax;
+      const force = excited ? sig(x.excitation_n, 4) : x.excitation_n > 0 ? '0 (round-off)' : '0';
+      return `<tr class="${excited ? '' : 'quiet'}"><td class="num">${i + 1}</td><td class="num">${fixed(x.speed_rpm, 1)}</td><td class="num">${fixed(x.frequency_hz, 1)}</td>
+        <td>${esc(orderText(x))}</td><td class="num">${x.mode_index + 1}</td>
+        <td><span class="badge ${cls}">${x.symmetry || '–'}</span></td><td>${esc(x.kind)}</td>
+        <td class="num">${fixed(x.mesh_energy_fraction * 100, 1)}</td><td class="num">${force}</td></tr>`;
+    }).join('');
+  }
+
+  // ---- the parameter study
+  function studyMarker(p) {
+    const v = p && state.params[p.key];
+    if (!Number.isFinite(v)) return [];
+    return [{ type: 'line', xref: 'x', yref: 'paper', x0: v, x1: v, y0: 0, y1: 1, line: { color: CURRENT_COLOR, width: 1.4, dash: 'dot' } }];
+  }
+
+  async function renderStudy() {
+    await plotlyReady;
+    const job = jobs.study;
+    const r = job.answer;
+    const p = job.param;
+    for (const id of ['study-plot', 'study-peaks-plot']) {
+      const note = document.getElementById(id).querySelector('.panel-msg');
+      if (note) note.remove();
+    }
+    const x = r.values.map((v) => (p.si ? v / p.si : v));
+    const xaxis = { ...AXIS, title: { text: p.axis, standoff: 6 }, type: job.log ? 'log' : 'linear', hoverformat: '.4~g' };
+    const traces = [];
+    const nModes = r.frequencies_hz[0].length;
+    const mostOf = (rows, m) => {
+      const counts = new Map();
+      for (const row of rows) counts.set(row[m], (counts.get(row[m]) || 0) + 1);
+      return [...counts].sort((a, b) => b[1] - a[1] || (a[0] === 'mesh' ? -1 : 1))[0][0];
+    };
+    for (let m = 0; m < nModes; m++) {
+      const kind = mostOf(r.kind, m); // along the track, the most frequent (ties: mesh)
+      if (kind === 'rigid') continue;
+      const cls = mostOf(r.symmetry, m);
+      const group = `${cls || '–'} · ${kind}`;
+      traces.push({
+        type: 'scatter', mode: x.length > 40 ? 'lines' : 'lines+markers', name: group, legendgroup: group, meta: m,
+        x, y: r.frequencies_hz.map((row) => row[m]),
+        line: { color: TYPE_COLOR[cls], width: kind === 'mesh' ? 1.9 : 1.2, dash: kind === 'mesh' ? 'solid' : 'dot' }, marker: { size: 4 },
+        hovertemplate: `mode ${m + 1} (${group}) %{y:.1f} Hz<extra></extra>`,
+      });
+    }
+    traces.sort((a, b) => a.legendgroup.localeCompare(b.legendgroup)); // legend: A bearing, A mesh, B ...
+    const firsts = new Set();
+    for (const t of traces) {
+      t.showlegend = !firsts.has(t.legendgroup);
+      firsts.add(t.legendgroup);
+    }
+    await Plotly.react('study-plot', traces, layoutBase({
+      hovermode: 'closest',
+      xaxis,
+      yaxis: { ...AXIS, title: { text: 'Natural frequency (Hz)', standoff: 8 }, rangemode: 'tozero' },
+      shapes: studyMarker(p),
+    }), plotConfig(`helidyn-study-${p.name}`));
+    const peaks = r.peak_rms_m && Object.keys(r.peak_rms_m).length > 0;
+    const wrap = $('#study-peaks-wrap');
+    const wasHidden = wrap.hidden;
+    wrap.hidden = !peaks;
+    $('#panel-study .study-body').classList.toggle('with-peaks', peaks);
+    if (peaks) {
+      const outputs = Object.keys(r.peak_rms_m);
+      const overall = Math.max(...outputs.map((d) => Math.max(...r.peak_rms_m[d].filter((v) => v != null))));
+      const peakTraces = outputs.map((dof) => {
+        const y = r.peak_rms_m[dof].map((v) => (v == null ? null : v * UM));
+        const zero = !(Math.max(...r.peak_rms_m[dof].filter((v) => v != null)) > 1e-12 * overall);
+        return {
+          type: 'scatter', mode: x.length > 40 ? 'lines' : 'lines+markers', name: zero ? `${dof} ≡ 0 (round-off)` : dof, x, y,
+          customdata: r.peak_frequency_hz[dof], line: { color: colorOf(dof), width: 1.9 }, marker: { size: 5 },
+          hovertemplate: `${dof} %{y:.4~g} µm at %{customdata:.1f} Hz<extra></extra>`,
+        };
+      });
+      await Plotly.react('study-peaks-plot', peakTraces, layoutBase({
+        hovermode: 'closest',
+        xaxis,
+        yaxis: { ...AXIS, title: { text: 'Peak RMS (µm)', standoff: 8 }, rangemode: 'tozero' },
+        shapes: studyMarker(p),
+      }), plotConfig(`helidyn-study-peaks-${p.name}`));
+    } else if (!wasHidden) {
+      Plotly.purge('study-peaks-plot');
+    }
+    if (wasHidden === peaks) Plotly.Plots.resize('study-plot'); // its width changed with the second plot
+    const b = job.body;
+    const minMac = r.mac.length ? Math.min(...r.mac.flat()) : 1;
+    const parts = [`${p.label}: ${x.length} values, ${sig(x[0], 4)}–${sig(x[x.length - 1], 4)}${p.unit === '–' ? '' : p.unit === '°' ? '°' : ' ' + p.unit}`];
+    parts.push(`modes tracked by MAC (lowest ${fixed(minMac, 2)})`);
+    if (p.name === 'mean_stiffness_n_per_m') parts.push(`k_a held at ${sig(b.system.meshes[0].stiffness_amplitude_n_per_m / N_PER_UM, 4)} N/µm`);
+    if (peaks) parts.push(`peaks on ${b.n_points} points, ${sig(b.f_min_hz)}–${sig(b.f_max_hz)} Hz`);
+    parts.push(`dotted: current value · ${Math.round(job.ms)} ms`);
+    $('#study-sub').textContent = parts.join(' · ');
+    hook.lastStudy = r;
+    hook.lastStudyRequest = b;
+    hook.renders.study += 1;
+  }
+
+  const markersAt = { ka: null, study: null };
+  function moveCurrentMarkers() {
+    const p = jobs.study.param;
+    const ka = state.params.kaRatio;
+    const sv = p ? state.params[p.key] : null;
+    const moved = { ka: ka !== markersAt.ka, study: sv !== markersAt.study };
+    markersAt.ka = ka;
+    markersAt.study = sv;
+    if (moved.ka && jobs.stability.answer && $('#stability-plot').data) {
+      Plotly.relayout('stability-plot', { shapes: kaMarker() });
+      renderTongues(tongueGroups(jobs.stability.answer), Math.max(...jobs.stability.answer.spectral_radius.map((row) => Math.max(...row))));
+    }
+    if (moved.study && jobs.study.answer && $('#study-plot').data) {
+      Plotly.relayout('study-plot', { shapes: studyMarker(p) });
+      if ($('#study-peaks-plot').data) Plotly.relayout('study-peaks-plot', { shapes: studyMarker(p) });
+    }
+  }
+  Object.assign(DRAWS, { stability: renderStability, campbell: renderCampbell, study: renderStudy });
+
+  // ---- controls
+  function fillStudyParams() {
+    const select = $('#study-param');
+    const current = select.value || STUDY_PARAMS[0].name;
+    const two = twoInputs();
+    select.innerHTML = STUDY_PARAMS.map((p) => {
+      const off = p.twoInputs && !two;
+      return `<option value="${p.name}"${off ? ' disabled' : ''}>${esc(p.label)}${off ? ' (two inputs only)' : ''}</option>`;
+    }).join('');
+    const keep = STUDY_PARAMS.find((p) => p.name === current && !(p.twoInputs && !two));
+    select.value = keep ? keep.name : STUDY_PARAMS[0].name;
+    if (!keep || !studyState.shown) showStudyRange(studyParam(select.value));
+  }
+  function showStudyRange(p) {
+    const m = studyState.memory[p.name] || { from: p.from, to: p.to, n: p.n, log: p.log };
+    $('#study-from').value = inputText(m.from);
+    $('#study-to').value = inputText(m.to);
+    $('#study-count').value = String(m.n);
+    $(m.log ? '#study-log' : '#study-lin').checked = true;
+    for (const id of ['study-from-unit', 'study-to-unit']) document.getElementById(id).textContent = p.unit === '–' ? '(–)' : p.unit;
+    studyState.shown = p.name;
+  }
+  function rememberStudyRange() {
+    if (!studyState.shown) return;
+    studyState.memory[studyState.shown] = { from: numberIn('study-from'), to: numberIn('study-to'), n: numberIn('study-count'), log: $('#study-log').checked };
+  }
+
+  function initAnalyses() {
+    for (const id of ['panel-stability', 'panel-campbell', 'panel-study']) observer.observe(document.getElementById(id));
+    $('#stability-plot').innerHTML = '<p class="panel-msg">Press <b>Compute</b> to map the spectral radius over mesh frequency and k<sub>a</sub>/k<sub>m</sub>.</p>';
+    $('#study-plot').innerHTML = '<p class="panel-msg">Choose a parameter and a range, then press <b>Compute</b>.</p>';
+    $('#stability-tongues tbody').innerHTML = '<tr><td colspan="5" class="empty">–</td></tr>';
+    for (const name of ['stability', 'study']) {
+      $(`#${name}-form`).addEventListener('submit', (ev) => {
+        ev.preventDefault();
+        runAnalysis(name);
+      });
+    }
+    $('#campbell-form').addEventListener('submit', (ev) => {
+      ev.preventDefault();
+      clearTimeout(jobs.campbell.timer);
+      jobs.campbell.sentKey = null;
+      runAnalysis('campbell');
+    });
+    const onInput = (name) => () => {
+      refreshPanel(name);
+      if (name === 'campbell') scheduleCampbell();
+    };
+    for (const [name, ids] of Object.entries(PANEL_CONTROLS)) {
+      for (const id of ids) if (id !== 'study-param') document.getElementById(id).addEventListener(document.getElementById(id).tagName === 'SELECT' ? 'change' : 'input', onInput(name));
+    }
+    for (const id of ['study-lin', 'study-log', 'study-peaks']) document.getElementById(id).addEventListener('change', onInput('study'));
+    $('#stab-f-sweep').addEventListener('change', () => {
+      const own = !$('#stab-f-sweep').checked;
+      for (const id of ['stab-f-min', 'stab-f-max']) document.getElementById(id).disabled = !own;
+      syncStabilityRange();
+      refreshPanel('stability');
+    });
+    $('#study-param').addEventListener('change', () => {
+      rememberStudyRange();
+      showStudyRange(studyParam($('#study-param').value));
+      refreshPanel('study');
+    });
+    fillStudyParams();
+    refreshPanel('stability');
+  }
 
   // ------------------------------------------------------------------ start
   function wire() {
@@ -1371,6 +2086,7 @@
   async function start() {
     buildControls();
     wire();
+    initAnalyses();
     for (const id of ['panel-df', 'panel-peaks', 'panel-time', 'panel-peak']) observer.observe(document.getElementById(id));
     probeViewer();
     try {
