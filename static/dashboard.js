@@ -1447,7 +1447,8 @@
     if (field === 'n_points') return 'study-count'; // values × sweep points: fewer values
     if (field === 'values') {
       if (/^too_(long|short)$/.test(item.type || '')) return 'study-count';
-      return body && body.values.length > 1 && item.input === body.values[body.values.length - 1] ? 'study-to' : 'study-from';
+      // values are checked in order: the first is the "from" value, any later one lies towards "to"
+      return body && body.values.length > 1 && item.input !== body.values[0] ? 'study-to' : 'study-from';
     }
     return null;
   }
@@ -1979,8 +1980,8 @@
 
   function initAnalyses() {
     for (const id of ['panel-stability', 'panel-campbell', 'panel-study']) observer.observe(document.getElementById(id));
-    $('#stability-plot').innerHTML = '<p class="panel-msg">Press <b>Compute</b> to map the spectral radius over mesh frequency and k<sub>a</sub>/k<sub>m</sub>.</p>';
-    $('#study-plot').innerHTML = '<p class="panel-msg">Choose a parameter and a range, then press <b>Compute</b>.</p>';
+    $('#stability-plot').innerHTML = '<p class="panel-msg"><span>Press <b>Compute</b> to map the spectral radius over mesh frequency and k<sub>a</sub>/k<sub>m</sub>.</span></p>';
+    $('#study-plot').innerHTML = '<p class="panel-msg"><span>Choose a parameter and a range, then press <b>Compute</b>.</span></p>';
     $('#stability-tongues tbody').innerHTML = '<tr><td colspan="5" class="empty">–</td></tr>';
     for (const name of ['stability', 'study']) {
       $(`#${name}-form`).addEventListener('submit', (ev) => {

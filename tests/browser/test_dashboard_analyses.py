@@ -53,7 +53,9 @@ def board(context: Any, live_url: str) -> Iterator[Dashboard]:
     page.on("pageerror", lambda error: dashboard.page_errors.append(str(error)))
     try:
         page.goto(live_url + "/", timeout=WAIT_MS)
-        dashboard.wait("h.ready && h.renderCount > 0 && h.renders.modes > 0")
+        dashboard.wait(
+            "h.ready && h.renderCount > 0 && h.renders.modes > 0 && h.renders.peak > 0 && h.inFlight() === 0"
+        )
         yield dashboard
     finally:
         page.close()
