@@ -1872,7 +1872,7 @@
       const kind = mostOf(r.kind, m); // along the track, the most frequent (ties: mesh)
       if (kind === 'rigid') continue;
       const cls = mostOf(r.symmetry, m);
-      const group = `${cls || '–'} · ${kind}`;
+      const group = `${cls || 'unclassified'} · ${kind}`;
       traces.push({
         type: 'scatter', mode: x.length > 40 ? 'lines' : 'lines+markers', name: group, legendgroup: group, meta: m,
         x, y: r.frequencies_hz.map((row) => row[m]),

@@ -108,6 +108,12 @@ def stability_z(rho: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- stability map
 def test_stability_map_equals_floquet_stability(board: Dashboard) -> None:
     page = board.page
+    # every control of the three panels has a label (and so a name for the keyboard and screen readers)
+    unlabelled = page.eval_on_selector_all(
+        "#stability-form :is(input, select), #campbell-form :is(input, select), #study-form :is(input, select)",
+        "els => els.filter(e => !e.labels || e.labels.length === 0).map(e => e.id)",
+    )
+    assert unlabelled == []
     page.fill("#stab-ka-max", "0.4")
     page.select_option("#stab-rows", "10")
     page.select_option("#stab-points", "100")
