@@ -80,6 +80,11 @@ class MeshModel(_Strict):
     te_harmonics: list[TEHarmonicModel] = Field(
         default_factory=list, max_length=15, description="Higher transmission-error harmonics (distinct orders)."
     )
+    backlash_m: Number = Field(
+        0.0,
+        description="Total backlash b along the line of action, m (>= 0; 0 = the linear model). Only the nonlinear "
+        "sweep and time integration model tooth separation.",
+    )
 
 
 class SystemModel(_Strict):

@@ -6,7 +6,7 @@ One vocabulary, shared by :func:`helidyn.study`, batch job specs and the API:
   ``input_torque_nm`` (every input gear), ``helix_angle_deg``, ``damping_ratio``,
   ``pressure_angle_deg``;
 * ``mean_stiffness_n_per_m``, ``stiffness_amplitude_n_per_m``, ``te_amplitude_m``,
-  ``stiffness_phase_deg``, ``te_phase_deg`` and ``ka_over_km`` (every mesh);
+  ``stiffness_phase_deg``, ``te_phase_deg``, ``backlash_m`` and ``ka_over_km`` (every mesh);
 * ``support_stiffness_n_per_m.x`` (… ``.y``, ``.z``, ``.wx``, ``.wy``, ``.u``; every
   gear) and ``support_scale`` (all supports of every gear multiplied);
 * per gear or mesh: ``gears.<name>.<field>`` (``gears.2.mass_kg``,
@@ -33,6 +33,7 @@ _MESH_FIELDS = (
     "te_amplitude_m",
     "stiffness_phase_deg",
     "te_phase_deg",
+    "backlash_m",
 )
 _GEAR_FIELDS = (
     "mass_kg",

@@ -283,6 +283,13 @@ class Mesh:
         φk and φe.
     te_harmonics : sequence of TEHarmonic (or mappings), optional
         Higher harmonics of the transmission error, distinct orders >= 2.
+    backlash_m : float
+        Total backlash b along the line of action, >= 0.  0 (the default) is
+        the linear model: the teeth never separate.  With b > 0 the mesh force
+        is k(t)·(δ − b/2) for δ > b/2, zero inside the gap and k(t)·(δ + b/2)
+        on back-side contact; only :func:`helidyn.simulate` and
+        :func:`helidyn.nonlinear_sweep` model it (the linear analyses keep the
+        drive-side contact of the static load).
     """
 
     driver: str
@@ -294,6 +301,7 @@ class Mesh:
     stiffness_phase_deg: float = 0.0
     te_phase_deg: float = 0.0
     te_harmonics: tuple[TEHarmonic, ...] = ()
+    backlash_m: float = 0.0
 
     def __post_init__(self) -> None:
         _name(self.driver, "driver")
@@ -341,6 +349,7 @@ class Mesh:
         object.__setattr__(self, "te_amplitude_m", _non_negative(self.te_amplitude_m, "te_amplitude_m"))
         object.__setattr__(self, "stiffness_phase_deg", _number(self.stiffness_phase_deg, "stiffness_phase_deg"))
         object.__setattr__(self, "te_phase_deg", _number(self.te_phase_deg, "te_phase_deg"))
+        object.__setattr__(self, "backlash_m", _non_negative(self.backlash_m, "backlash_m"))
 
     @property
     def name(self) -> str:
