@@ -1,5 +1,6 @@
 """helidyn: vibration dynamics of helical-gear power-combining stages."""
 
+from .backlash import NonlinearBranch, NonlinearSteadyState, NonlinearSweep, nonlinear_steady_state, nonlinear_sweep
 from .errors import ConvergenceError, HelidynError, ModelError
 from .modal import ModalResult, modal_analysis
 from .parameters import PARAMETERS as STUDY_PARAMETERS
@@ -27,6 +28,9 @@ __all__ = [
     "Mesh",
     "ModalResult",
     "ModelError",
+    "NonlinearBranch",
+    "NonlinearSteadyState",
+    "NonlinearSweep",
     "StabilityMap",
     "StaticResponse",
     "StudyResult",
@@ -42,6 +46,8 @@ __all__ = [
     "four_pinion_stage",
     "mesh_phases_deg",
     "modal_analysis",
+    "nonlinear_steady_state",
+    "nonlinear_sweep",
     "preset",
     "reference_stage",
     "simulate",

@@ -48,7 +48,7 @@ where solutions coexist and jump where a branch ends.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -328,23 +328,15 @@ class _Integrator:
             out.append(DRIVE if d > b else BACK if d < -b else GAP)
         return tuple(out)
 
-    def _boundary_gap(self, pattern: tuple[int, ...], delta: np.ndarray) -> np.ndarray:
-        """Signed distance inside the current pattern per mesh (< 0: the pattern has been left)."""
-        out = np.full(self.m, np.inf)
-        for i, c in enumerate(pattern):
-            if not self.nonlinear[i]:
-                continue
-            b = self.half_gap[i]
-            if c == DRIVE:
-                out[i] = delta[i] - b
-            elif c == BACK:
-                out[i] = -b - delta[i]
-            else:
-                out[i] = min(b - delta[i], delta[i] + b)
-        return out
-
     # ------------------------------------------------------------ one period
-    def run(self, y0: np.ndarray, periods: int = 1, jacobian: bool = False, record: bool = False) -> _Run:
+    def run(
+        self,
+        y0: np.ndarray,
+        periods: int = 1,
+        jacobian: bool = False,
+        record: bool = False,
+        each_period: Callable[[int], None] | None = None,
+    ) -> _Run:
         """Integrate ``periods`` mesh periods from y0 at t = 0.
 
         Grid steps are applied in chunks (one matrix-vector product each) and
@@ -373,6 +365,8 @@ class _Integrator:
         switches = 0
         chunk = 16
         for period in range(periods):
+            if each_period is not None:
+                each_period(period)
             tally = record or period == periods - 1
             if tally and not record:
                 spent.clear()
@@ -840,13 +834,22 @@ def _state_scale(integ: _Integrator, y_static: np.ndarray) -> float:
     return float(np.linalg.norm(y_static)) + (te + float(integ.half_gap.max(initial=0.0))) / travel + 1e-300
 
 
-def _record(integ: _Integrator, y0: np.ndarray, periods: int) -> tuple[TimeHistory, _Run]:
-    """Sample ``periods`` periods from y0 on the integration grid."""
-    run = integ.run(y0, periods, record=True)
+def _record(
+    integ: _Integrator,
+    y0: np.ndarray,
+    periods: int,
+    method: str = "shooting",
+    stride: int = 1,
+    include_end: bool = False,
+    each_period: Callable[[int], None] | None = None,
+) -> tuple[TimeHistory, _Run]:
+    """Sample ``periods`` periods from y0 on the integration grid (every ``stride``-th grid point)."""
+    run = integ.run(y0, periods, record=True, each_period=each_period)
     assert run.states is not None
-    n = periods * integ.n_steps
-    states = run.states[:n]
-    t = np.arange(n) * integ.h
+    n = periods * integ.n_steps + (1 if include_end else 0)
+    keep = np.arange(0, n, stride)
+    states = run.states[keep]
+    t = keep * integ.h
     k_var, _, e, _e_rate = integ.excitation(t % integ.period)
     eta = states[:, : integ.r]
     eta_rate = integ.w_s * states[:, integ.r :]
@@ -862,7 +865,7 @@ def _record(integ: _Integrator, y0: np.ndarray, periods: int) -> tuple[TimeHisto
         mesh_deflection_m=delta,
         mesh_force_n=force,
         f_mesh_hz=integ.f_hz,
-        method="shooting",
+        method=method,
         velocity_m_per_s=v,
     )
     return history, run
@@ -1167,3 +1170,52 @@ def nonlinear_sweep(
             max_multiplier=np.array([r.max_multiplier for r in ordered]),
         )
     return NonlinearSweep(system, freqs, branches, static_force, steps)
+
+
+# --------------------------------------------------------------------------- simulate() with backlash
+def simulate_backlash(
+    system: GearSystem,
+    f_hz: float,
+    periods: int | None,
+    method: str,
+    samples_per_period: int,
+    initial_state: tuple[np.ndarray, np.ndarray] | None,
+    steps_per_period: int | None,
+    progress: Callable[[float], None] | None = None,
+) -> TimeHistory:
+    """:func:`helidyn.simulate` for a system with backlash (see there); ``progress(fraction)``."""
+    _check_damped(system)
+    wanted = DEFAULT_STEPS_PER_PERIOD if steps_per_period is None else _check_steps(steps_per_period)
+    stride = max(1, math.ceil(wanted / samples_per_period))
+    integ = _Integrator(system, f_hz, samples_per_period * stride)
+    y_static = _static_state(integ)
+    if method == "shooting":
+        solver = _Solver(integ, _state_scale(integ, y_static))
+        y0, *_ = solver.steady_state(y_static)
+        if progress is not None:
+            progress(0.9)
+        history, _ = _record(integ, y0, periods or 1, "shooting", stride)
+        return history
+    if initial_state is None:
+        y0 = y_static
+    else:
+        x0, v0 = (np.asarray(part, dtype=float) for part in initial_state)
+        n = system.assembly.n_dof
+        if x0.shape != (n,) or v0.shape != (n,) or not (np.all(np.isfinite(x0)) and np.all(np.isfinite(v0))):
+            raise ModelError(
+                f"initial_state must be two finite arrays of {n} values", field="initial_state", value=None
+            )
+        projector = integ.basis.T * system.assembly.mass_diag  # η = Bᵀ M x
+        y0 = np.concatenate([projector @ x0, projector @ v0 / integ.w_s])
+    if periods is None:
+        omega2, _ = system.assembly.elastic_modes
+        decay_rate = system.damping_ratio * math.sqrt(float(omega2[0]))
+        periods = max(1, math.ceil(math.log(1e8) / decay_rate * f_hz))
+    total = periods
+
+    def each_period(done: int) -> None:
+        if progress is not None:
+            progress(done / total)
+
+    history, _ = _record(integ, y0, periods, "transient", stride, include_end=True, each_period=each_period)
+    return history

@@ -129,6 +129,7 @@ def simulate(
     initial_state: tuple[np.ndarray, np.ndarray] | None = None,
     rtol: float = 1e-10,
     progress: ProgressCallback | None = None,
+    steps_per_period: int | None = None,
 ) -> TimeHistory:
     """Integrate the equations of motion at mesh frequency ``f_mesh_hz``.
 
@@ -150,6 +151,18 @@ def simulate(
         Relative tolerance of the integrator (DOP853).
     progress : callable, optional
         ``progress(done, total)`` a few times a second while integrating.
+    steps_per_period : int, optional
+        With backlash only: integration steps per mesh period (default 128,
+        rounded up to a multiple of ``samples_per_period``).
+
+    Notes
+    -----
+    When a mesh has ``backlash_m`` > 0 the teeth can separate: the equations
+    are piecewise linear and both methods use the event-splitting integrator of
+    :mod:`helidyn.backlash` (``rtol`` does not apply; ``steps_per_period`` sets
+    the accuracy).  ``shooting`` is then Newton shooting with a settling
+    fallback (:func:`helidyn.nonlinear_steady_state`), and the mesh forces are
+    the nonlinear ones.
 
     Returns
     -------
@@ -182,6 +195,16 @@ def simulate(
         raise ModelError(f"periods must be a positive integer, got {periods!r}", field="periods", value=periods)
     omega = 2 * math.pi * f_hz
     report = _Report(progress)
+    if any(mesh.backlash_m > 0 for mesh in system.meshes):
+        from .backlash import simulate_backlash
+
+        if method == "shooting" and initial_state is not None:
+            raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
+        history = simulate_backlash(
+            system, f_hz, periods, method, samples_per_period, initial_state, steps_per_period, report.at
+        )
+        report.finish()
+        return history
     if method == "shooting":
         if initial_state is not None:
             raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
