@@ -168,6 +168,48 @@ class StabilityRequest(AnalysisRequest):
     steps_per_period: int = Field(32, ge=16, le=1024, description="Least integration steps per mesh period.")
 
 
+Direction = Literal["up", "down"]
+
+
+def _both_directions() -> list[Direction]:
+    return ["up", "down"]
+
+
+class NonlinearSweepRequest(AnalysisRequest):
+    """Steady states with tooth separation and backlash over mesh frequency, swept up and/or down."""
+
+    f_min_hz: Number = Field(10.0, description="Lowest mesh frequency, Hz (> 0).")
+    f_max_hz: Number = Field(5000.0, description="Highest mesh frequency, Hz (> f_min_hz).")
+    n_points: int = Field(
+        50,
+        ge=1,
+        le=4000,
+        description="Number of frequencies (linear spacing), 1..4000; frequencies × directions must be at most "
+        "400 per request (the server's max_nonlinear_points).",
+    )
+    frequencies_hz: list[Number] | None = Field(
+        None, max_length=4000, description="Explicit mesh frequencies, Hz (sorted ascending); overrides the range."
+    )
+    directions: list[Direction] = Field(
+        default_factory=_both_directions,
+        min_length=1,
+        max_length=2,
+        description='Sweep directions, "up" and/or "down"; each continues every point from the previous one, so '
+        "where solutions coexist the two follow different branches (hysteresis).",
+    )
+    outputs: list[str] | None = Field(
+        None, max_length=600, description="DOF names to return (default: z2, u2, y2, wy2 or the first gear's)."
+    )
+    steps_per_period: int = Field(
+        128, ge=16, le=1024, description="Integration steps per mesh period, 16..1024 (128: about 1e-7 relative)."
+    )
+    backlash_m: Number | None = Field(
+        None,
+        description="Total backlash b, m (>= 0), set on every mesh; omitted: each mesh's own backlash_m.",
+        examples=[40e-6],
+    )
+
+
 StudyAnalysis = Literal["modes", "peaks"]
 
 
@@ -255,6 +297,30 @@ class TimeHistoryResponse(BaseModel):
     displacement_m: dict[str, list[float]]
     mesh_deflection_m: dict[str, list[float]] = Field(description="δ = Vᵀ X − e(t) per mesh, m.")
     mesh_force_n: dict[str, list[float]] = Field(description="k(t)·δ per mesh, N (positive: compression).")
+
+
+class NonlinearBranchModel(BaseModel):
+    rms_m: dict[str, list[float]] = Field(description="RMS (mean removed) per output DOF, m, ascending frequency.")
+    dte_rms_m: dict[str, list[float | None]] = Field(description="RMS of the mesh deflection δ per mesh, m.")
+    dynamic_factor: dict[str, list[float | None]] = Field(description="Largest / static mesh force per mesh.")
+    loss_of_contact_fraction: dict[str, list[float | None]] = Field(
+        description="Fraction of the time each mesh has its teeth apart, 0..1."
+    )
+    back_contact_fraction: dict[str, list[float | None]] = Field(
+        description="Fraction of the time each mesh is in contact on the back flank, 0..1."
+    )
+    period_multiple: list[int] = Field(
+        description="1: periodic at the mesh period; k = 2..8: subharmonic of k periods; 0: not periodic."
+    )
+    stable: list[bool] = Field(description="Every Floquet multiplier inside the unit circle (false if not periodic).")
+    max_multiplier: list[float | None] = Field(description="Largest Floquet multiplier modulus (null if not periodic).")
+
+
+class NonlinearSweepResponse(BaseModel):
+    frequency_hz: list[float] = Field(description="Mesh frequencies, Hz, ascending (both branches).")
+    steps_per_period: int
+    static_mesh_force_n: dict[str, float]
+    branches: dict[Direction, NonlinearBranchModel]
 
 
 class TongueModel(BaseModel):

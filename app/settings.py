@@ -66,6 +66,8 @@ class Settings:
     #: Time integration (shooting) may span at most this many periods of the highest mode.
     max_shooting_cycles: int = 20_000
     max_stability_cells: int = 40_000
+    #: Nonlinear (backlash) sweeps: frequencies × directions per request.
+    max_nonlinear_points: int = 400
     workers: int = field(default_factory=lambda: max(2, os.cpu_count() or 2))
     viewer: bool = False
     #: Batch jobs (see the class docstring).

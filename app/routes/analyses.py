@@ -17,6 +17,8 @@ from ..schemas import (
     ErrorResponse,
     ModesRequest,
     ModesResponse,
+    NonlinearSweepRequest,
+    NonlinearSweepResponse,
     StabilityRequest,
     StabilityResponse,
     StaticRequest,
@@ -41,7 +43,7 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 
-def _frequencies(body: SweepRequest | StabilityRequest) -> list[float]:
+def _frequencies(body: SweepRequest | StabilityRequest | NonlinearSweepRequest) -> list[float]:
     """The request's explicit ``frequencies_hz`` (validated), else ``n_points`` from ``f_min_hz`` to ``f_max_hz``."""
     if body.frequencies_hz is not None:
         return as_frequencies(body.frequencies_hz).tolist()
@@ -80,6 +82,51 @@ async def sweep(body: SweepRequest, request: Request) -> JSONResponse:
             system.dof_index(name)
         result = helidyn.forced_response(
             system, frequencies, harmonics=body.harmonics, progress=progress, chunk_size=1024
+        )
+        return result.to_dict(outputs)
+
+    return JSONResponse(await computer(request).run(work))
+
+
+@router.post(
+    "/nonlinear-sweep",
+    response_model=NonlinearSweepResponse,
+    responses=ERRORS,
+    summary="Sweep with tooth separation and backlash",
+)
+async def nonlinear_sweep(body: NonlinearSweepRequest, request: Request) -> JSONResponse:
+    """Periodic steady states by time integration with backlash (teeth may separate and hit the back flank),
+    over mesh frequencies swept up and/or down, each point continued from the previous one: per branch the
+    RMS of the chosen DOFs (m), per mesh the RMS of δ, dynamic factor, loss-of-contact and back-contact
+    fractions, and per point the period multiple (0: not periodic) and Floquet stability.  `backlash_m`
+    sets every mesh's backlash; without it each mesh keeps its own.  About 10–200 ms per point, more where
+    the motion is not periodic."""
+    limits = settings(request)
+
+    def work(progress: Any) -> dict[str, Any]:
+        system = system_of(body)
+        if body.backlash_m is not None:
+            system = system.with_meshes(backlash_m=body.backlash_m)
+        frequencies = _frequencies(body)
+        points = len(frequencies) * len(set(body.directions))
+        if points > limits.max_nonlinear_points:
+            raise ModelError(
+                f"at most {limits.max_nonlinear_points} frequencies × directions per request, got "
+                f"{len(frequencies)} × {len(set(body.directions))} = {points}",
+                field="frequencies_hz" if body.frequencies_hz is not None else "n_points",
+                value=len(frequencies),
+            )
+        outputs = body.outputs or list(default_outputs(system))
+        for name in outputs:
+            system.dof_index(name)
+        if not system.damping_ratio > 0:
+            raise ModelError(
+                "a nonlinear steady state needs damping: damping_ratio must be > 0",
+                field="system.damping_ratio",
+                value=system.damping_ratio,
+            )
+        result = helidyn.nonlinear_sweep(
+            system, frequencies, directions=body.directions, steps_per_period=body.steps_per_period, progress=progress
         )
         return result.to_dict(outputs)
 
