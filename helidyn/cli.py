@@ -21,6 +21,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import __version__
+from .backlash import DEFAULT_STEPS_PER_PERIOD, NonlinearSweep, nonlinear_sweep
 from .errors import HelidynError, ModelError
 from .modal import modal_analysis
 from .presets import PRESETS, preset
@@ -197,6 +198,169 @@ def _cmd_sweep(args: argparse.Namespace, out: TextIO) -> None:
         _print_json(result.to_dict(outputs), out)
         return
     out.write(sweep_summary(result, outputs) + "\n")
+
+
+def _runs(mask: np.ndarray, f: np.ndarray) -> str:
+    """Contiguous runs of ``mask`` as frequency ranges: ``"2290-2386 Hz, 3100 Hz"``."""
+    parts = []
+    i = 0
+    while i < mask.size:
+        if not mask[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < mask.size and mask[j + 1]:
+            j += 1
+        parts.append(f"{f[i]:.1f}" if i == j else f"{f[i]:.1f}-{f[j]:.1f}")
+        i = j + 1
+    return ", ".join(parts) + " Hz" if parts else "none"
+
+
+def _motion_mark(multiple: int, stable: bool) -> str:
+    if multiple == 0:
+        return "NP"
+    if multiple > 1:
+        return f"P{multiple}"
+    return "" if stable else "U"
+
+
+#: RMS values below this fraction of the largest are round-off (y2 and wy2 under a symmetric load).
+_ROUND_OFF = 1e-9
+#: The branches differ where their RMS differ by more than this fraction of the larger (as NonlinearSweep.hysteresis).
+_HYSTERESIS_RTOL = 0.05
+
+
+def branches_differ(result: NonlinearSweep, name: str) -> np.ndarray:
+    """Where the up and down RMS of ``name`` differ by more than 5 % of the larger, per frequency.
+
+    Like :meth:`NonlinearSweep.hysteresis`, but values at round-off (below 1e-9 of the largest RMS of
+    any DOF) never count, so an output that vanishes by symmetry shows no hysteresis.
+    """
+    up, down = result.rms(name, "up"), result.rms(name, "down")
+    floor = _ROUND_OFF * max(float(b.rms_m.max()) for b in result.branches.values())
+    larger = np.maximum(np.maximum(up, down), floor)
+    return np.asarray((np.abs(up - down) > _HYSTERESIS_RTOL * larger) & (np.maximum(up, down) > floor))
+
+
+def backlash_table(result: NonlinearSweep, outputs: Sequence[str]) -> str:
+    """A readable table of a nonlinear sweep: per frequency and branch the RMS (µm), the time with the
+    teeth apart (%) and the dynamic factor per mesh, marks for hysteresis and motion that is not period-1,
+    then a summary per mesh."""
+    f = result.frequency_hz
+    names = list(result.branches)
+    branches = [result.branches[name] for name in names]
+    meshes = result.mesh_names
+    both = len(names) == 2
+    differ = {name: branches_differ(result, name) for name in outputs} if both else {}
+    differs = np.zeros(f.size, dtype=bool)
+    for mask in differ.values():
+        differs |= mask
+    floor = _ROUND_OFF * max(float(b.rms_m.max()) for b in branches) * _UM
+
+    # column groups: (title, width of one branch's cell, values per branch, format)
+    groups: list[tuple[str, int, list[np.ndarray], str]] = []
+    for name in outputs:
+        i = result.system.dof_index(name)
+        groups.append((f"{name} (µm)", 9, [b.rms_m[:, i] * _UM for b in branches], ".4g"))
+    for k, mesh in enumerate(meshes):
+        groups.append((f"apart {mesh} (%)", 6, [100 * b.loss_of_contact_fraction[:, k] for b in branches], ".1f"))
+    for k, mesh in enumerate(meshes):
+        groups.append((f"DF {mesh}", 6, [b.dynamic_factor[:, k] for b in branches], ".3f"))
+    widths = [max(w, -(-(len(title) + 1) // len(names)) - 1) for title, w, _, _ in groups]
+
+    def cell(value: float, fmt: str) -> str:
+        if not np.isfinite(value):
+            return "-"
+        if fmt == ".4g" and abs(value) <= floor:
+            return "≈0"
+        return format(value, fmt)
+
+    backlash = sorted({m.backlash_m for m in result.system.meshes})
+    if len(backlash) == 1:
+        gap = f"{backlash[0] * _UM:g} µm on every mesh"
+    else:
+        gap = ", ".join(
+            f"{mesh} {m.backlash_m * _UM:g} µm" for mesh, m in zip(meshes, result.system.meshes, strict=True)
+        )
+    forces = ", ".join(f"{mesh} {v / 1e3:.4g} kN" for mesh, v in zip(meshes, result.static_mesh_force_n, strict=True))
+    lines = [
+        f"nonlinear sweep with backlash, {result.system.name}: {f.size} mesh frequencies {f.min():g}-{f.max():g} Hz, "
+        f"{' and '.join(names)}, {result.steps_per_period} steps per period",
+        f"backlash {gap} · static mesh force {forces}",
+    ]
+    if max(backlash) == 0:
+        lines.append("no mesh has backlash: this is the linear model (set --backlash-um)")
+    lines.append("")
+    top = f"{'':>8}"
+    sub = f"{'f (Hz)':>8}"
+    for (title, _, _, _), w in zip(groups, widths, strict=True):
+        span = len(names) * (w + 1)
+        top += "  " + title.center(span - 1) + " "
+        sub += "  " + " ".join(f"{name:>{w}}" for name in names) + " "
+    lines += [top.rstrip(), sub + "  marks"]
+    for j in range(f.size):
+        row = f"{f[j]:>8.1f}"
+        for (_, _, values, fmt), w in zip(groups, widths, strict=True):
+            row += "  " + " ".join(f"{cell(float(v[j]), fmt):>{w}}" for v in values) + " "
+        marks = ["H"] if differs[j] else []
+        for name, b in zip(names, branches, strict=True):
+            mark = _motion_mark(int(b.period_multiple[j]), bool(b.stable[j]))
+            if mark:
+                marks.append(f"{name}:{mark}")
+        lines.append((row + "  " + " ".join(marks)).rstrip())
+    lines.append("")
+    for name, mask in differ.items():
+        lines.append(f"up and down differ (> 5 %) in {name}: {_runs(mask, f)}")
+    for k, mesh in enumerate(meshes):
+        parts = []
+        for name, b in zip(names, branches, strict=True):
+            apart = b.loss_of_contact_fraction[:, k]
+            j = int(np.argmax(apart))
+            text = (
+                f"teeth apart up to {100 * apart[j]:.1f} % of the time at {f[j]:.1f} Hz"
+                if apart[j] > 0
+                else "never apart"
+            )
+            factor = b.dynamic_factor[:, k]
+            if np.any(np.isfinite(factor)):
+                text += f", max DF {np.nanmax(factor):.3f}"
+            parts.append(f"{name}: {text}")
+        lines.append(f"mesh {mesh}: " + "; ".join(parts))
+    for name, b in zip(names, branches, strict=True):
+        odd = (b.period_multiple != 1) | ~b.stable
+        if odd.any():
+            lines.append(f"{name}: not period-1 (or unstable) at {_runs(odd, f)}")
+    lines.append(
+        "marks: H = up and down differ by > 5 % (hysteresis); NP = not periodic; Pk = periodic over k mesh "
+        "periods; U = unstable; ≈0 = below 1e-9 of the largest RMS (round-off)"
+    )
+    return "\n".join(lines)
+
+
+def _cmd_backlash(args: argparse.Namespace, out: TextIO) -> None:
+    system = _load_system(args)
+    if args.backlash_um is not None:
+        if not (np.isfinite(args.backlash_um) and args.backlash_um >= 0):
+            raise ModelError(
+                f"--backlash-um must be a number >= 0, got {args.backlash_um:g}",
+                field="backlash_m",
+                value=args.backlash_um,
+            )
+        system = system.with_meshes(backlash_m=args.backlash_um / _UM)
+    outputs = _outputs(args.outputs, system, default_outputs(system))
+    frequencies = _sweep_frequencies(args)
+    directions = ("up", "down") if args.direction == "both" else (args.direction,)
+    result = nonlinear_sweep(
+        system,
+        frequencies,
+        directions=directions,
+        steps_per_period=args.steps_per_period,
+        progress=_ProgressBar("backlash"),
+    )
+    if args.json:
+        _print_json(result.to_dict(outputs), out)
+        return
+    out.write(backlash_table(result, outputs) + "\n")
 
 
 def _cmd_static(args: argparse.Namespace, out: TextIO) -> None:
@@ -382,6 +546,29 @@ def build_parser() -> argparse.ArgumentParser:
     group.add_argument("--json", action="store_true", help="JSON output (SI units)")
     group.add_argument("--csv", metavar="FILE", help="write a CSV ('-' for standard output)")
     p.set_defaults(run=_cmd_sweep)
+
+    p = commands.add_parser(
+        "backlash", help="sweep with tooth separation and backlash: up/down branches, loss of contact"
+    )
+    _add_system_arguments(p)
+    p.add_argument("--backlash-um", type=float, metavar="B", help="backlash on every mesh, µm (default: the file's)")
+    p.add_argument("--f-min", type=float, default=10.0, help="lowest mesh frequency, Hz (default 10)")
+    p.add_argument("--f-max", type=float, default=5000.0, help="highest mesh frequency, Hz (default 5000)")
+    p.add_argument("--points", type=int, default=50, help="number of frequencies (default 50)")
+    p.add_argument("--frequencies", metavar="F1,F2,...", help="explicit mesh frequencies, Hz")
+    p.add_argument(
+        "--direction", choices=("up", "down", "both"), default="both", help="sweep direction(s) (default both)"
+    )
+    p.add_argument("--outputs", metavar="DOFS", help="comma-separated DOF names (default z2,u2,y2,wy2)")
+    p.add_argument(
+        "--steps-per-period",
+        type=int,
+        default=DEFAULT_STEPS_PER_PERIOD,
+        metavar="N",
+        help=f"integration steps per mesh period, 16..4096 (default {DEFAULT_STEPS_PER_PERIOD})",
+    )
+    p.add_argument("--json", action="store_true", help="JSON output (SI units)")
+    p.set_defaults(run=_cmd_backlash)
 
     p = commands.add_parser("static", help="static mesh deflections and forces")
     _add_system_arguments(p)

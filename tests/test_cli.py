@@ -148,3 +148,71 @@ def test_simulate_command(capsys: pytest.CaptureFixture[str]) -> None:
 def test_demo(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(["demo"], capsys)
     assert code == 0 and "torque asymmetry e = 0.1" in out
+
+
+# --------------------------------------------------------------------------- backlash
+#: Light load: with 40 µm of backlash the teeth separate above the mesh resonance (about 2300–2850 Hz).
+LIGHT = helidyn.reference_stage().with_input_torque(50.0)
+
+
+def test_backlash_json_equals_library(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "light.json"
+    LIGHT.save(path)
+    args = ["backlash", "--system", str(path), "--backlash-um", "40", "--frequencies", "2750,2650"]
+    code, out, _ = run([*args, "--outputs", "z2,u2", "--steps-per-period", "64", "--json"], capsys)
+    assert code == 0
+    direct = helidyn.nonlinear_sweep(LIGHT.with_meshes(backlash_m=40e-6), [2750.0, 2650.0], steps_per_period=64)
+    assert json.loads(out) == direct.to_dict(["z2", "u2"])
+    code, out, _ = run([*args, "--direction", "down", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert list(data["branches"]) == ["down"] and set(data["branches"]["down"]["rms_m"]) == {"z2", "u2", "y2", "wy2"}
+    one = helidyn.nonlinear_sweep(LIGHT.with_meshes(backlash_m=40e-6), [2650.0, 2750.0], directions=["down"])
+    assert data == one.to_dict(["z2", "u2", "y2", "wy2"])
+
+
+def test_backlash_table_marks_hysteresis_and_motion(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "light.json"
+    LIGHT.with_meshes(backlash_m=40e-6).save(path)  # the file's own backlash
+    code, out, _ = run(["backlash", "--system", str(path), "--frequencies", "2300,2700", "--outputs", "z2"], capsys)
+    assert code == 0
+    direct = helidyn.nonlinear_sweep(LIGHT.with_meshes(backlash_m=40e-6), [2300.0, 2700.0])
+    up, down = direct.branches["up"], direct.branches["down"]
+    z2 = direct.system.dof_index("z2")
+    assert "backlash 40 µm on every mesh" in out
+    rows = {line.split()[0]: line for line in out.splitlines() if line.startswith(("  2300.0", "  2700.0"))}
+    low, high = rows["2300.0"].split(), rows["2700.0"].split()
+    # f, z2 up/down (µm), apart 1-2 up/down (%), apart 3-2 up/down, DF 1-2 up/down, DF 3-2 up/down, marks
+    assert low[1:3] == [f"{up.rms_m[0, z2] * 1e6:.4g}", f"{down.rms_m[0, z2] * 1e6:.4g}"]
+    assert low[3:5] == [
+        f"{100 * up.loss_of_contact_fraction[0, 0]:.1f}",
+        f"{100 * down.loss_of_contact_fraction[0, 0]:.1f}",
+    ]
+    assert low[7:9] == [f"{up.dynamic_factor[0, 0]:.3f}", f"{down.dynamic_factor[0, 0]:.3f}"]
+    # at 2300 Hz the down branch stays separated (not periodic) while the up branch is in contact
+    assert up.loss_of_contact_fraction[0, 0] == 0 < down.loss_of_contact_fraction[0, 0]
+    assert down.period_multiple[0] == 0 and low[11:] == ["H", "down:NP"]
+    assert len(high) == 11  # both branches agree and are period-1 there: no marks
+    assert "up and down differ (> 5 %) in z2: 2300.0 Hz" in out
+    assert f"down: teeth apart up to {100 * down.loss_of_contact_fraction[:, 0].max():.1f} %" in out
+    assert "NP = not periodic" in out
+
+
+def test_backlash_without_backlash_says_linear(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["backlash", "--frequencies", "2000", "--direction", "up", "--outputs", "z2,y2"], capsys)
+    assert code == 0 and "no mesh has backlash: this is the linear model" in out
+    assert "≈0" in out  # y2 under the symmetric load is round-off
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--backlash-um", "-5"], "--backlash-um must be a number >= 0, got -5"),
+        (["--steps-per-period", "8"], "steps_per_period must be an integer from 16 to 4096"),
+        (["--outputs", "q7"], "unknown DOF 'q7'"),
+        (["--f-min", "500", "--f-max", "100"], "--f-max: f_max_hz must exceed f_min_hz"),
+    ],
+)
+def test_backlash_bad_input_one_line(capsys: pytest.CaptureFixture[str], args: list[str], fragment: str) -> None:
+    code, _, err = run(["backlash", *args], capsys)
+    assert code == 2 and err.count("\n") == 1 and fragment in err
