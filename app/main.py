@@ -21,7 +21,7 @@ from . import viewer
 from .compute import Computer
 from .errors import install_handlers, method_not_allowed
 from .jobs import JobService
-from .middleware import BodySizeLimit
+from .middleware import BodySizeLimit, ServerTiming
 from .routes import analyses, jobs, meta
 from .settings import Settings
 
@@ -121,4 +121,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             allow_headers=["Authorization", "Content-Type", "Idempotency-Key"],
         )
     app.add_middleware(BodySizeLimit, limit=settings.max_body_bytes)
+    app.add_middleware(ServerTiming)
     return app

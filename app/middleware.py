@@ -1,12 +1,13 @@
-"""ASGI middleware: a hard limit on request body size (413 beyond it)."""
+"""ASGI middleware: a hard limit on request body size (413 beyond it); Server-Timing on every answer."""
 
 from __future__ import annotations
 
 import json
+import time
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-__all__ = ["BodySizeLimit"]
+__all__ = ["BodySizeLimit", "ServerTiming"]
 
 
 class BodySizeLimit:
@@ -54,3 +55,30 @@ class BodySizeLimit:
             return await receive()
 
         await self.app(scope, replay, send)
+
+
+class ServerTiming:
+    """Add ``Server-Timing: app;dur=<ms>``: the time from the request's arrival to the answer's first byte.
+
+    Browsers expose it (``PerformanceResourceTiming.serverTiming``), so the dashboard's latency can be
+    split into the server's part and the rest.
+    """
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        started = time.perf_counter()
+
+        async def timed_send(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                elapsed_ms = (time.perf_counter() - started) * 1e3
+                headers = list(message.get("headers", []))
+                headers.append((b"server-timing", f"app;dur={elapsed_ms:.1f}".encode()))
+                message = {**message, "headers": headers}
+            await send(message)
+
+        await self.app(scope, receive, timed_send)

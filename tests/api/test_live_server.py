@@ -21,8 +21,13 @@ def test_live_server_round_trip() -> None:
             assert http.get("/api/health").json()["status"] == "ok"
             modes = http.post("/api/modes", json={}).json()
             assert len(modes["frequencies_hz"]) == 18
+            started = time.perf_counter()
             sweep = http.post("/api/sweep", json={"asymmetry": 0.1, "frequencies_hz": [612.0, 2160.0]})
+            round_trip_ms = (time.perf_counter() - started) * 1e3
             assert sweep.status_code == 200
+            # the server's own time, for the dashboard's latency split: within the round trip
+            name, _, duration = sweep.headers["server-timing"].partition(";dur=")
+            assert name == "app" and 0 < float(duration) <= round_trip_ms
             direct = helidyn.forced_response(helidyn.reference_stage().with_asymmetry(0.1), [612.0, 2160.0])
             np.testing.assert_array_equal(sweep.json()["rms_m"]["y2"], direct.rms("y2"))
             page = http.get("/")
