@@ -154,7 +154,7 @@ def study(
         try:
             variant = apply_parameter(system, parameter, float(value))
         except ModelError as error:
-            raise ModelError(f"{parameter} = {value!r}: {error}", field="values", value=float(value)) from None
+            raise ModelError(f"{parameter} = {float(value):g}: {error}", field="values", value=float(value)) from None
         results.append(modal_analysis(variant))
         if want_peaks:
             response = forced_response(variant, sweep)

@@ -102,3 +102,10 @@ def test_anti_phase_meshes_swap_the_excited_family(reference: helidyn.GearSystem
     assert rigid_anti.rms("y2").max() > 1e-7
     varying_anti = helidyn.forced_response(anti, f)
     assert varying_anti.rms("z2").max() < 0.05 * in_phase.rms("z2").max()
+
+
+def test_a_refused_study_value_is_named_in_plain_numbers() -> None:
+    with pytest.raises(helidyn.ModelError) as info:
+        helidyn.study(helidyn.reference_stage(), "helix_angle_deg", np.array([10.0, 70.0]), analyses=["modes"])
+    assert info.value.field == "values" and info.value.value == 70.0
+    assert str(info.value).startswith("helix_angle_deg = 70: ") and "np." not in str(info.value)
