@@ -61,7 +61,7 @@ def sequential(page: Any, changes: int) -> list[dict[str, Any]]:
     page.focus("#asymmetry")
     samples = []
     for step in range(1, changes + 1):
-        count = page.evaluate("() => window.helidyn.renderCount")
+        count = page.evaluate("() => { performance.clearResourceTimings(); return window.helidyn.renderCount; }")
         page.keyboard.press("ArrowRight")
         page.wait_for_function(
             "([n, e]) => { const h = window.helidyn; return h.renderCount > n && "
@@ -69,7 +69,12 @@ def sequential(page: Any, changes: int) -> list[dict[str, Any]]:
             arg=[count, step / 100],
             timeout=WAIT_MS,
         )
-        sample = page.evaluate("() => ({ms: window.helidyn.lastRenderMs, ...window.helidyn.lastPhases})")
+        sample = page.evaluate(
+            "() => { const r = performance.getEntriesByType('resource').filter(e => e.name.endsWith('/api/sweep')); "
+            "const last = r[r.length - 1]; const st = last && last.serverTiming.find(t => t.name === 'app'); "
+            "return {ms: window.helidyn.lastRenderMs, ...window.helidyn.lastPhases, "
+            "server: st ? st.duration : null}; }"
+        )
         samples.append(sample)
         wait_idle(page)  # the time history follows the sweep; let it finish before the next change
     return samples
@@ -144,6 +149,13 @@ def main() -> None:
     phases = ("queue", "api", "wait", "draw", "paint")
     medians = ", ".join(f"{p} {statistics.median(s[p] for s in samples):.0f}" for p in phases)
     print(f"median phases (ms): {medians}")
+    server = [s["server"] for s in samples if not s["cached"] and s["server"] is not None]
+    if server:
+        api = [s["api"] for s in samples if not s["cached"] and s["server"] is not None]
+        print(
+            f"computed answers: server (Server-Timing) median {statistics.median(server):.0f} ms of the api phase's "
+            f"{statistics.median(api):.0f} ms (the rest: network, queueing in the browser, reading the body)"
+        )
     p50, p95 = percentile(all_ms, 50), percentile(all_ms, 95)
     verdict = "met" if p50 <= 100 and p95 <= 250 else "NOT met"
     print(f"targets p50 <= 100 ms, p95 <= 250 ms: {verdict} (p50 {p50:.0f} ms, p95 {p95:.0f} ms)")
