@@ -779,7 +779,7 @@
     const { shapes } = modeMarkers(lo, hi, false);
     const yaxis = { ...AXIS, title: { text: 'RMS displacement (µm)', standoff: 8 }, type: cfg.yLog ? 'log' : 'linear', exponentformat: 'power' };
     if (cfg.yLog) {
-      const peak = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])));
+      const peak = Math.max(...body.outputs.map((d) => Math.max(...s.rms_m[d])), nonlinearPeak());
       if (peak > 0) yaxis.range = [Math.log10(peak * UM) - 6, Math.log10(peak * UM) + 0.3];
       yaxis.dtick = 1; // decades only
     } else {
@@ -810,6 +810,11 @@
         hovertemplate: `${dof} %{y:.4~g} µm<extra></extra>`,
       };
     });
+    const branches = nonlinearTraces(); // the backlash sweep's up/down branches: none while it is off
+    if (branches.length) {
+      body.outputs.forEach((dof, i) => Object.assign(traces[i], { name: traces[i].name.replace(dof, `${dof} linear`), opacity: 0.4 }));
+      traces.push(...branches);
+    }
     await Plotly.react('sweep-plot', traces, sweepLayout(), plotConfig('helidyn-rms-sweep'));
     const e = 'asymmetry' in body ? `e = ${sig(body.asymmetry, 3)}` : 'no asymmetry (not a two-input stage)';
     $('#sweep-sub').textContent = `${e} · ${s.frequency_hz.length} points, ${sig(body.f_min_hz)}–${sig(body.f_max_hz)} Hz · harmonic balance · click a frequency for the time history`;
@@ -1222,6 +1227,7 @@
     else if (key !== 'thOutput') schedulePeak();
     if (system || key === 'asymmetry') resyncViewer();
     analysesChanged();
+    nonlinearChanged();
   }
 
   // ------------------------------------------------------------------ loading systems
@@ -1244,6 +1250,7 @@
     state.peakAfterSweep = true; // the study starts once the first sweep is drawn
     resyncViewer();
     analysesLoaded();
+    nonlinearLoaded();
   }
 
   async function choosePreset(name) {
@@ -2018,6 +2025,394 @@
     refreshPanel('stability');
   }
 
+  // ------------------------------------------------------------------ tooth separation (backlash)
+  // POST /api/nonlinear-sweep, swept up and down on a coarse grid over the sweep's range.  It takes
+  // seconds, so it stays off the live path: it runs when the toggle is switched on, shortly after the
+  // backlash is typed and 600 ms after any other change, through a channel of its own (one request in
+  // flight, changes meanwhile coalesce into one follow-up; a new stage or switching off drops it).
+  // Its branches are drawn on the sweep plot beside the linear curves; the panel lists per mesh the
+  // largest time with the teeth apart and where the two branches differ.
+  const NL_DEBOUNCE_MS = 600; // after other changes
+  const NL_TYPING_MS = 300; // after the backlash value is typed
+  const NL_RTOL = 0.05; // branches differ by more than 5 % of the larger (as NonlinearSweep.hysteresis)
+  const NL_ROUND_OFF = 1e-9; // RMS below this fraction of the largest are round-off
+  const NL_FLAGS = {
+    np: { label: 'not periodic', symbol: 'x' },
+    sub: { label: 'period k (subharmonic)', symbol: 'diamond-open' },
+    unstable: { label: 'unstable', symbol: 'circle-open' },
+  };
+  const nl = {
+    on: false, um: 40, fromFile: null, points: 150, running: false, busyPoints: 0,
+    answer: null, body: null, key: null, ms: 0, // the answer drawn, its body and key
+    sentKey: null, timer: 0, startedAt: 0, ticker: 0, failure: null,
+  };
+  CONTROL_IDS.backlash = 'backlash';
+  hook.renders.nonlinear = 0;
+  Object.assign(hook, { lastNonlinear: null, lastNonlinearRequest: null });
+
+  /** The request the controls describe (null: switched off, or an input is not a number). */
+  function nonlinearBody() {
+    if (!nl.on || !state.base || !Number.isFinite(nl.um)) return null;
+    const cfg = state.sweepCfg;
+    if (![cfg.fMin, cfg.fMax].every(Number.isFinite)) return null;
+    // every DOF, so that choosing other outputs needs no new computation
+    const extra = { f_min_hz: cfg.fMin, f_max_hz: cfg.fMax, n_points: nl.points, directions: ['up', 'down'], outputs: dofNames(state.base) };
+    // a file's own backlash is kept as it is (per mesh) until the control is moved
+    if (!(nl.fromFile != null && nl.um === nl.fromFile)) extra.backlash_m = nl.um / UM;
+    return analysis(extra);
+  }
+  const nonlinearKey = () => {
+    const body = nonlinearBody();
+    return body ? JSON.stringify(body) : null;
+  };
+
+  const nlChannel = new Channel(
+    'backlash',
+    () => {
+      const body = nonlinearBody();
+      if (!body) return null;
+      const key = JSON.stringify(body);
+      if (key === nl.sentKey) return null; // asked already (answered, or refused)
+      nl.sentKey = key;
+      return {
+        body,
+        key,
+        run: async (signal) => {
+          nlBusy(true, body);
+          const t0 = performance.now();
+          try {
+            return { answer: await api('/api/nonlinear-sweep', body, signal), ms: performance.now() - t0 };
+          } catch (err) {
+            // api()'s own time limit (not ours: we abort only to drop the request): say so
+            if (isAbort(err) && !signal.aborted) throw new Error(`no answer within ${REQUEST_TIMEOUT_MS / 1000} s: choose fewer points or another range`);
+            throw err;
+          } finally {
+            nlBusy(false);
+          }
+        },
+      };
+    },
+    async (result, meta) => {
+      Object.assign(nl, { answer: result.answer, body: meta.job.body, key: meta.job.key, ms: result.ms, failure: null });
+      setErrors('backlash', []);
+      if (state.sweep) await renderSweep(); // the branches join the sweep plot
+      renderNonlinearPanel();
+      hook.lastNonlinear = nl.answer;
+      hook.lastNonlinearRequest = nl.body;
+      hook.renders.nonlinear += 1;
+      nlStatus();
+    },
+    (err) => {
+      if (err instanceof ApiError && err.status >= 400 && err.status < 500) {
+        nl.failure = 'input';
+        setErrors('backlash', nlErrorItems(err));
+      } else {
+        nl.failure = err instanceof TypeError ? 'server unreachable' : err.message; // TypeError: fetch failed
+      }
+      nlStatus();
+      if (state.sweep && nl.answer) renderSweep(); // the last valid branches, greyed
+    },
+  );
+  nlChannel.after = sweepChannel; // the live sweep goes first
+  const nlBefore = hook.inFlight;
+  hook.inFlight = () => nlBefore() + (nlChannel.busy ? 1 : 0);
+  /** A backlash sweep is running or about to be sent (debounce, follow-up). */
+  hook.nonlinearBusy = () => nlChannel.busy || nlChannel.dirty || nl.timer !== 0;
+
+  /** 4xx items: beside the backlash control (with the path, unless it is the backlash itself), and
+   * beside the sidebar control that `loc` names. */
+  function nlErrorItems(err) {
+    if (!err.items.length) return [{ key: 'backlash', msg: err.message }];
+    return err.items.flatMap((d) => {
+      const loc = Array.isArray(d.loc) ? d.loc : [];
+      const p = loc[0] === 'body' ? loc.slice(1) : loc;
+      if (p[0] === 'backlash_m' || (p[0] === 'system' && p[1] === 'meshes' && p[3] === 'backlash_m')) return [{ key: 'backlash', msg: d.msg }];
+      const own = { key: 'backlash', msg: `${locText(loc) || 'input'}: ${d.msg}` };
+      const key = controlForLoc(loc);
+      return key ? [own, { key, msg: d.msg }] : [own];
+    });
+  }
+
+  /** Schedule a computation (when the request differs from the one last sent). */
+  function scheduleNonlinear(delay) {
+    clearTimeout(nl.timer);
+    nl.timer = 0;
+    if (!nl.on) return;
+    const fire = () => {
+      nl.timer = 0;
+      if (nonlinearKey() !== nl.sentKey) nlChannel.trigger(null);
+      nlStatus();
+    };
+    if (delay > 0) nl.timer = setTimeout(fire, delay);
+    else fire();
+  }
+
+  /** Called by changed(): anything may have moved. */
+  function nonlinearChanged() {
+    if (!nl.on) return;
+    scheduleNonlinear(NL_DEBOUNCE_MS);
+    nlStatus();
+  }
+
+  /** Drop what is in flight (its answer would be for another request). */
+  function dropNonlinear() {
+    clearTimeout(nl.timer);
+    nl.timer = 0;
+    if (nlChannel.ctrl) nlChannel.ctrl.abort();
+    nlChannel.dirty = false;
+    nlChannel.shownSeq = nlChannel.seq;
+    nl.sentKey = null;
+  }
+
+  /** Called by loadSystem(): a file's backlash goes into the control; the old stage's branches go. */
+  function nonlinearLoaded() {
+    dropNonlinear();
+    Object.assign(nl, { answer: null, body: null, key: null, failure: null });
+    setErrors('backlash', []);
+    const gaps = (state.base.meshes || []).map((m) => m.backlash_m || 0);
+    if (gaps.some((b) => b > 0)) {
+      nl.um = Number((gaps.find((b) => b > 0) * UM).toPrecision(12));
+      nl.fromFile = nl.um;
+      $('#backlash').value = inputText(nl.um);
+    } else {
+      nl.fromFile = null;
+    }
+    renderNonlinearPanel();
+    if (nl.on) scheduleNonlinear(0);
+    nlStatus();
+  }
+
+  /** The system to save: with the toggle on, the backlash of the control on every mesh. */
+  function withBacklash(system) {
+    if (!system || !nl.on || !Number.isFinite(nl.um) || (nl.fromFile != null && nl.um === nl.fromFile)) return system;
+    for (const m of system.meshes) m.backlash_m = nl.um / UM;
+    return system;
+  }
+
+  function nlBusy(busy, body) {
+    nl.running = busy;
+    $('#backlash-status').classList.toggle('busy', busy);
+    $('#panel-backlash').setAttribute('aria-busy', String(busy));
+    clearInterval(nl.ticker);
+    if (busy) {
+      nl.startedAt = performance.now();
+      nl.busyPoints = body.n_points * body.directions.length;
+      nl.ticker = setInterval(nlStatus, 1000);
+    }
+    nlStatus();
+  }
+
+  function nlStatus() {
+    const box = $('#backlash-status');
+    const text = $('#backlash-status-text');
+    let msg;
+    let cls = '';
+    const key = nl.on ? nonlinearKey() : null;
+    const stale = !!(nl.answer && key !== nl.key);
+    if (!nl.on) msg = 'off · the sweep plot is the linear model';
+    else if (nl.running) msg = `computing ${nl.busyPoints} points… ${Math.round((performance.now() - nl.startedAt) / 1000)} s`;
+    else if (!Number.isFinite(nl.um)) { msg = 'enter a number'; cls = 'err'; }
+    else if (key === nl.sentKey && nl.failure === 'input') { msg = 'not computed: see the message above'; cls = 'err'; }
+    else if (key === nl.sentKey && nl.failure) { msg = `not computed: ${nl.failure}`; cls = 'err'; }
+    else if (nl.timer || (stale && key)) msg = 'inputs changed · recomputing in a moment';
+    else if (nl.answer) {
+      const apart = nlMaxApart(nl.answer);
+      msg = `${nl.answer.frequency_hz.length} points × 2 branches · ${(nl.ms / 1000).toFixed(1)} s · ${apart > 0 ? `teeth apart up to ${fixed(apart * 100, 1)} % of the time` : 'contact never lost'}`;
+    } else msg = 'waiting for the sweep…';
+    if (text.textContent !== msg) text.textContent = msg;
+    box.classList.toggle('err', cls === 'err');
+    const panel = $('#panel-backlash');
+    if (panel.classList.contains('stale') !== stale) panel.classList.toggle('stale', stale);
+  }
+
+  // ---- what the answer says
+  const finite = (arr) => arr.filter((v) => v != null && Number.isFinite(v));
+  const maxOf = (arr) => Math.max(0, ...finite(arr));
+  const nlMaxApart = (a) => Math.max(0, ...Object.values(a.branches).flatMap((b) => Object.values(b.loss_of_contact_fraction).map(maxOf)));
+  const nlOverall = (a, field) => Math.max(0, ...Object.values(a.branches).flatMap((b) => Object.values(b[field]).map(maxOf)));
+  function motionFlag(multiple, stable) {
+    if (multiple === 0) return 'np';
+    if (multiple > 1) return 'sub';
+    return stable ? '' : 'unstable';
+  }
+  /** Where up and down differ by more than 5 % of the larger; values at round-off (below 1e-9 of `scale`) never count. */
+  function branchesDiffer(up, down, scale) {
+    const floor = NL_ROUND_OFF * scale;
+    return up.map((u, i) => {
+      const d = down[i];
+      if (u == null || d == null) return false;
+      const larger = Math.max(u, d);
+      return larger > floor && Math.abs(u - d) > NL_RTOL * Math.max(larger, floor);
+    });
+  }
+  /** Contiguous runs of `mask` as frequency ranges ("2290–2386 Hz, 3100 Hz"). */
+  function runsText(mask, f) {
+    const parts = [];
+    for (let i = 0; i < mask.length; i++) {
+      if (!mask[i]) continue;
+      let j = i;
+      while (j + 1 < mask.length && mask[j + 1]) j++;
+      parts.push(i === j ? fixed(f[i], 0) : `${fixed(f[i], 0)}–${fixed(f[j], 0)}`);
+      i = j;
+    }
+    return parts.length ? parts.join(', ') + ' Hz' : '';
+  }
+
+  /** The branches as traces of the sweep plot (none while switched off or before the first answer). */
+  function nonlinearTraces() {
+    if (!nl.on || !nl.answer || !state.sweepBody) return [];
+    const a = nl.answer;
+    const stale = nonlinearKey() !== nl.key; // the inputs moved since: greyed until the new answer
+    const overall = nlOverall(a, 'rms_m');
+    const dot = a.frequency_hz.length <= 60 ? 4.5 : 3; // the up branch's markers
+    const seen = new Set();
+    const traces = [];
+    for (const dof of state.sweepBody.outputs) {
+      for (const dir of ['up', 'down']) {
+        const b = a.branches[dir];
+        if (!b || !b.rms_m[dof]) continue;
+        const up = dir === 'up';
+        const flags = b.period_multiple.map((k, i) => motionFlag(k, b.stable[i]));
+        for (const s of flags) if (s) seen.add(s);
+        const zero = !(maxOf(b.rms_m[dof]) > NL_ROUND_OFF * overall);
+        const color = colorOf(dof);
+        traces.push({
+          type: 'scatter', mode: 'lines+markers', name: `${dof} ${dir} (backlash)${zero ? ' ≡ 0' : ''}`,
+          x: a.frequency_hz, y: b.rms_m[dof].map((v) => v * UM), opacity: stale ? 0.35 : 1,
+          line: { color, width: up ? 2.6 : 1.7, dash: up ? 'solid' : 'dash' },
+          marker: {
+            color, size: flags.map((s) => (s ? 9 : up ? dot : 0)), symbol: flags.map((s) => (s ? NL_FLAGS[s].symbol : 'circle')),
+            line: { color, width: 1.6 },
+          },
+          customdata: flags.map((s, i) => (s ? ` · ${s === 'sub' ? `period ${b.period_multiple[i]}` : NL_FLAGS[s].label}` : '')),
+          hovertemplate: `${dof} ${dir} %{y:.4~g} µm%{customdata}<extra></extra>`,
+        });
+      }
+    }
+    for (const s of Object.keys(NL_FLAGS)) {
+      if (!seen.has(s)) continue;
+      traces.push({
+        type: 'scatter', mode: 'markers', name: NL_FLAGS[s].label, x: [null], y: [null], hoverinfo: 'skip',
+        marker: { symbol: NL_FLAGS[s].symbol, size: 9, color: '#475467', line: { color: '#475467', width: 1.6 } },
+      });
+    }
+    return traces;
+  }
+  /** The largest RMS of the chosen outputs on the branches (m; 0 without them), for the log axis. */
+  function nonlinearPeak() {
+    if (!nl.on || !nl.answer || !state.sweepBody) return 0;
+    return Math.max(0, ...Object.values(nl.answer.branches).flatMap((b) => state.sweepBody.outputs.map((d) => (b.rms_m[d] ? maxOf(b.rms_m[d]) : 0))));
+  }
+
+  function renderNonlinearPanel() {
+    const tbody = $('#backlash-table tbody');
+    const a = nl.answer;
+    const notes = $('#backlash-notes');
+    if (!a) {
+      tbody.innerHTML = `<tr><td colspan="9" class="empty">${nl.on ? 'Computing the first sweep…' : 'Switch the nonlinear sweep on in the sidebar.'}</td></tr>`;
+      notes.innerHTML = '';
+      $('#backlash-sub').innerHTML = '&nbsp;';
+      return;
+    }
+    const body = nl.body;
+    const f = a.frequency_hz;
+    const up = a.branches.up;
+    const down = a.branches.down;
+    const meshes = Object.keys(a.static_mesh_force_n);
+    const dteScale = nlOverall(a, 'dte_rms_m');
+    const peakAt = (arr) => {
+      let best = -1;
+      arr.forEach((v, i) => { if (v != null && (best < 0 || v > arr[best])) best = i; });
+      return best;
+    };
+    tbody.innerHTML = meshes.map((mesh, m) => {
+      const gap = body.backlash_m ?? body.system.meshes[m].backlash_m ?? 0;
+      const cells = [up, down].map((b) => {
+        const i = peakAt(b.loss_of_contact_fraction[mesh]);
+        const v = i >= 0 ? b.loss_of_contact_fraction[mesh][i] : null;
+        return v > 0 ? `<td class="num apart">${fixed(v * 100, 1)}</td><td class="num">${fixed(f[i], 0)}</td>` : '<td class="num zero">0</td><td class="num zero">–</td>';
+      });
+      const df = [up, down].map((b) => (finite(b.dynamic_factor[mesh]).length ? fixed(maxOf(b.dynamic_factor[mesh]), 3) : '–')).join(' / ');
+      const differ = runsText(branchesDiffer(up.dte_rms_m[mesh], down.dte_rms_m[mesh], dteScale), f);
+      return `<tr><td>${esc(mesh)}</td><td class="num">${sig(gap * UM, 4)}</td><td class="num">${sig(a.static_mesh_force_n[mesh] / 1e3, 4)}</td>` +
+        `${cells.join('')}<td class="num">${df}</td><td class="${differ ? 'differ' : 'zero'}">${differ || 'nowhere'}</td></tr>`;
+    }).join('');
+    // the chosen outputs, motion that is not period-1, contact on the back flank
+    const lines = [];
+    const rmsScale = nlOverall(a, 'rms_m');
+    const outputs = (state.sweepBody ? state.sweepBody.outputs : []).filter((d) => up.rms_m[d]);
+    const differing = outputs.map((d) => [d, runsText(branchesDiffer(up.rms_m[d], down.rms_m[d], rmsScale), f)]).filter(([, t]) => t);
+    lines.push(differing.length
+      ? `RMS of up and down differ (> 5 %): ${differing.map(([d, t]) => `<b>${esc(d)}</b> ${t}`).join(' · ')}`
+      : 'RMS of up and down agree (within 5 %) everywhere for the chosen outputs');
+    for (const [dir, b] of [['up', up], ['down', down]]) {
+      const odd = b.period_multiple.map((k, i) => motionFlag(k, b.stable[i]) !== '');
+      const n = odd.filter(Boolean).length;
+      if (n) {
+        const kinds = ['np', 'sub', 'unstable'].map((s) => [s, b.period_multiple.filter((k, i) => motionFlag(k, b.stable[i]) === s).length]).filter(([, c]) => c);
+        lines.push(`${dir}: ${n} point${n > 1 ? 's' : ''} not period-1 (${kinds.map(([s, c]) => `${c} ${NL_FLAGS[s].label}`).join(', ')}) at ${runsText(odd, f)}`);
+      }
+    }
+    const back = Math.max(0, ...[up, down].flatMap((b) => Object.values(b.back_contact_fraction).map(maxOf)));
+    if (back > 0) lines.push(`back-flank contact up to ${fixed(back * 100, 1)} % of the time`);
+    notes.innerHTML = lines.map((l) => `<span>${l}</span>`).join('');
+    const b0 = body.backlash_m != null ? `b = ${sig(body.backlash_m * UM, 4)} µm on every mesh` : "the file's backlash per mesh";
+    $('#backlash-sub').textContent = `${f.length} points per branch, ${sig(f[0])}–${sig(f[f.length - 1])} Hz · ${b0} · time integration, swept up and down · ${(nl.ms / 1000).toFixed(1)} s`;
+  }
+
+  function initNonlinear() {
+    const toggle = $('#backlash-on');
+    const input = $('#backlash');
+    toggle.checked = false;
+    input.value = inputText(nl.um);
+    toggle.addEventListener('change', () => {
+      nl.on = toggle.checked;
+      $('#panel-backlash').hidden = !nl.on;
+      if (nl.on) {
+        nl.sentKey = null;
+        nl.failure = null;
+        renderNonlinearPanel();
+        if (nl.answer && nonlinearKey() === nl.key) { // switched back on unchanged: the last answer
+          nl.sentKey = nl.key;
+          renderNonlinearPanel();
+          if (state.sweep) renderSweep();
+        } else {
+          scheduleNonlinear(0);
+        }
+      } else {
+        dropNonlinear();
+        setErrors('backlash', []);
+        if (state.sweep) renderSweep();
+      }
+      nlStatus();
+    });
+    input.addEventListener('input', () => {
+      const text = input.value.trim();
+      const v = text === '' ? NaN : Number(text);
+      nl.um = v;
+      nl.failure = null;
+      if (!Number.isFinite(v)) {
+        clearTimeout(nl.timer);
+        nl.timer = 0;
+        setErrors('backlash', [{ key: 'backlash', msg: 'enter a number' }]);
+      } else {
+        setErrors('backlash', []);
+        scheduleNonlinear(NL_TYPING_MS);
+      }
+      nlStatus();
+    });
+    input.addEventListener('keydown', (ev) => {
+      if (ev.key === 'Enter' && Number.isFinite(nl.um)) scheduleNonlinear(0);
+    });
+    $('#backlash-points').addEventListener('change', () => {
+      nl.points = Number($('#backlash-points').value);
+      scheduleNonlinear(0);
+      nlStatus();
+    });
+    renderNonlinearPanel();
+    nlStatus();
+  }
+
   // ------------------------------------------------------------------ start
   function wire() {
     $('#preset').addEventListener('change', () => {
@@ -2031,7 +2426,7 @@
       $('#upload-system').value = '';
     });
     $('#download-system').addEventListener('click', () => {
-      const system = currentSystem(true);
+      const system = withBacklash(currentSystem(true));
       if (!system) return setErrors('upload', [{ key: 'system', msg: 'fix the highlighted input first' }]);
       saveFile(`${(system.name || 'stage').replace(/[^A-Za-z0-9_-]+/g, '_')}.json`, JSON.stringify(system, null, 2) + '\n', 'application/json');
     });
@@ -2088,6 +2483,7 @@
     buildControls();
     wire();
     initAnalyses();
+    initNonlinear();
     for (const id of ['panel-df', 'panel-peaks', 'panel-time', 'panel-peak']) observer.observe(document.getElementById(id));
     probeViewer();
     try {
