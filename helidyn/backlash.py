@@ -970,7 +970,7 @@ def nonlinear_steady_state(
     >>> import helidyn
     >>> stage = helidyn.reference_stage().with_input_torque(50.0)
     >>> stage = stage.with_meshes(backlash_m=40e-6)
-    >>> s = helidyn.nonlinear_steady_state(stage, 3000.0)
+    >>> s = helidyn.nonlinear_steady_state(stage, 2600.0)
     >>> bool(s.loss_of_contact_fraction.max() > 0)
     True
     """
