@@ -65,6 +65,7 @@ __all__ = [
     "NonlinearBranch",
     "NonlinearSteadyState",
     "NonlinearSweep",
+    "UnboundedMotionError",
     "nonlinear_steady_state",
     "nonlinear_sweep",
 ]
@@ -644,7 +645,10 @@ class NonlinearSteadyState:
         integration grid, with velocities; ``mesh_force_n`` is the nonlinear force.
     period_multiple : int
         1 for an orbit of one mesh period, k = 2..8 for a subharmonic of k
-        periods, 0 when no periodic orbit was found (chaos or a very slow decay).
+        periods, 0 when no periodic orbit was found (chaos or a very slow decay);
+        in a sweep, −1 where the motion grows without bound (a parametric
+        instability: the point's figures are NaN).  A single
+        :func:`nonlinear_steady_state` raises :class:`UnboundedMotionError` there.
     stable : bool
         Every Floquet multiplier inside the unit circle (False when not periodic).
     max_multiplier : float
@@ -706,6 +710,10 @@ class NonlinearSteadyState:
         }
 
 
+def _finite_list(values: np.ndarray) -> list[float | None]:
+    return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
@@ -744,6 +752,8 @@ class _Solver:
                 run_try = self.integ.run(y_try, periods, jacobian=True)
                 residual_try = run_try.state - y_try
                 norm_try = float(np.linalg.norm(residual_try))
+                if not math.isfinite(norm_try):
+                    norm_try = math.inf
                 if norm_try < (1 - 1e-4 * lam) * norm or norm_try <= tol:
                     break
                 lam /= 2
@@ -773,6 +783,12 @@ class _Solver:
             for _ in range(chunk):
                 y = self.integ.run(y).state
                 history.append(y)
+                # A bounded motion with backlash stays within a few static deflections or gaps.
+                if not np.all(np.isfinite(y)) or float(np.linalg.norm(y)) > 1e3 * self.scale:
+                    raise UnboundedMotionError(
+                        f"the motion at {self.integ.f_hz:g} Hz grows without bound (beyond 1000 times the static "
+                        "deflection and backlash): parametrically unstable there, see floquet_stability"
+                    )
             spent += chunk
             history = history[-(MAX_PERIOD_MULTIPLE + 1) :]
             distances = [
@@ -789,8 +805,19 @@ class _Solver:
                     if radius < 1.0:
                         return y_k, k, True, radius, spent
             if len(returns) >= 4 and returns[-1] > 0.8 * returns[-4]:
+                if returns[-1] > 4 * returns[-4] and returns[-2] > returns[-3] > returns[-4]:
+                    continue  # still growing: let it show whether it is bounded
                 break
+        if len(returns) >= 4 and returns[-1] > 4 * returns[-4] and returns[-2] > returns[-3] > returns[-4]:
+            raise UnboundedMotionError(
+                f"the motion at {self.integ.f_hz:g} Hz keeps growing: parametrically unstable there, "
+                "see floquet_stability"
+            )
         return y, 0, False, math.nan, spent
+
+
+class UnboundedMotionError(ConvergenceError):
+    """The motion grows without bound (a parametric instability): there is no steady state."""
 
 
 def _spectral_radius(jacobian: np.ndarray | None) -> float:
@@ -985,6 +1012,40 @@ def nonlinear_steady_state(
     return _solution(integ, y0, multiple, stable, radius, iterations, static_response(system).mesh_force_n)
 
 
+def _unbounded(integ: _Integrator, static_force: np.ndarray) -> NonlinearSteadyState:
+    """A sweep point without a steady state: NaN figures, ``period_multiple`` −1."""
+    nan_mesh = np.full(integ.m, np.nan)
+    empty = np.empty((0, integ.system.assembly.n_dof))
+    history = TimeHistory(
+        t_s=np.empty(0),
+        dof_names=integ.system.dof_names,
+        mesh_names=integ.system.mesh_names,
+        displacement_m=empty,
+        mesh_deflection_m=np.empty((0, integ.m)),
+        mesh_force_n=np.empty((0, integ.m)),
+        f_mesh_hz=integ.f_hz,
+        method="shooting",
+        velocity_m_per_s=empty,
+    )
+    solution = NonlinearSteadyState(
+        f_mesh_hz=integ.f_hz,
+        history=history,
+        period_multiple=-1,
+        stable=False,
+        max_multiplier=math.inf,
+        loss_of_contact_fraction=nan_mesh,
+        back_contact_fraction=nan_mesh,
+        static_mesh_force_n=static_force,
+        iterations=0,
+        state=np.full(2 * integ.r, np.nan),
+        max_mesh_force_n=nan_mesh,
+    )
+    # the cached figures of an empty record are NaN too
+    object.__setattr__(solution, "rms_m", np.full(integ.system.assembly.n_dof, np.nan))
+    object.__setattr__(solution, "dte_rms_m", nan_mesh)
+    return solution
+
+
 def _checked_state(state: np.ndarray, integ: _Integrator) -> np.ndarray:
     y = np.asarray(state, dtype=float)
     if y.shape != (2 * integ.r,) or not np.all(np.isfinite(y)):
@@ -1060,10 +1121,17 @@ class NonlinearSweep:
             ) from None
 
     def hysteresis(self, name: str, rtol: float = 0.05) -> np.ndarray:
-        """Frequencies where the up and down branches differ in the RMS of ``name`` by more than ``rtol``."""
+        """Frequencies where the up and down branches differ in the RMS of ``name`` by more than ``rtol``.
+
+        Differences below 1e-9 of the largest RMS of any DOF are round-off (y2 and wy2 of a symmetric
+        stage), not hysteresis.
+        """
         up, down = self.rms(name, "up"), self.rms(name, "down")
-        scale = max(float(np.max(up)), float(np.max(down)), 1e-300)
-        return np.asarray(self.frequency_hz[np.abs(up - down) > rtol * np.maximum(np.maximum(up, down), 1e-9 * scale)])
+        largest = max(float(np.nanmax(b.rms_m, initial=0.0)) for b in self.branches.values())
+        floor = 1e-9 * max(largest, 1e-300)
+        with np.errstate(invalid="ignore"):
+            differ = np.abs(up - down) > rtol * np.maximum(np.maximum(up, down), floor)
+        return np.asarray(self.frequency_hz[differ])
 
     def to_dict(self, outputs: Sequence[str] | None = None) -> dict[str, Any]:
         """JSON form: per branch the RMS of ``outputs`` and per-mesh contact figures."""
@@ -1079,14 +1147,14 @@ class NonlinearSweep:
             "static_mesh_force_n": dict(zip(meshes, self.static_mesh_force_n.tolist(), strict=True)),
             "branches": {
                 name: {
-                    "rms_m": {self.dof_names[i]: b.rms_m[:, i].tolist() for i in indices},
+                    "rms_m": {self.dof_names[i]: _finite_list(b.rms_m[:, i]) for i in indices},
                     "dte_rms_m": per_mesh(b.dte_rms_m),
                     "dynamic_factor": per_mesh(b.dynamic_factor),
                     "loss_of_contact_fraction": per_mesh(b.loss_of_contact_fraction),
                     "back_contact_fraction": per_mesh(b.back_contact_fraction),
                     "period_multiple": b.period_multiple.tolist(),
                     "stable": b.stable.tolist(),
-                    "max_multiplier": [v if math.isfinite(v) else None for v in b.max_multiplier.tolist()],
+                    "max_multiplier": _finite_list(b.max_multiplier),
                 }
                 for name, b in self.branches.items()
             },
@@ -1149,9 +1217,14 @@ def nonlinear_sweep(
             integ = _Integrator(system, float(freqs[i]), steps)
             y_static = _static_state(integ)
             solver = _Solver(integ, _state_scale(integ, y_static))
-            y0, multiple, stable, radius, iterations = solver.steady_state(y_static if state is None else state)
-            results[int(i)] = _solution(integ, y0, multiple, stable, radius, iterations, static_force)
-            state = y0
+            try:
+                y0, multiple, stable, radius, iterations = solver.steady_state(y_static if state is None else state)
+            except UnboundedMotionError:
+                results[int(i)] = _unbounded(integ, static_force)
+                state = None  # the next point starts again from rest
+            else:
+                results[int(i)] = _solution(integ, y0, multiple, stable, radius, iterations, static_force)
+                state = y0
             done += 1
             if progress is not None:
                 progress(done, total)

@@ -327,3 +327,17 @@ def test_bad_inputs_name_their_field() -> None:
     with pytest.raises(helidyn.ModelError) as info:
         stage.with_meshes(backlash_m=-1e-6)
     assert info.value.field == "backlash_m"
+
+
+def test_parametric_instability_is_reported_not_hidden() -> None:
+    # ka/km = 0.9 at 1100 Hz: Floquet-unstable (a tongue of the linear model); with the symmetry broken by
+    # an asymmetric load the motion grows without bound, backlash or not
+    stage = helidyn.apply_parameter(helidyn.reference_stage().with_asymmetry(0.2), "ka_over_km", 0.9)
+    assert helidyn.floquet_stability(stage, [1100.0], [0.9]).spectral_radius[0, 0] > 1.1
+    with pytest.raises(helidyn.backlash.UnboundedMotionError):
+        helidyn.nonlinear_steady_state(stage, 1100.0)
+    sweep = helidyn.nonlinear_sweep(stage, [700.0, 1100.0], directions=["up"])
+    branch = sweep.branches["up"]
+    assert branch.period_multiple.tolist()[1] == -1 and np.isnan(branch.rms_m[1]).all()
+    assert branch.period_multiple[0] == 1  # the stable point before it is unaffected
+    assert sweep.to_dict(["z2"])["branches"]["up"]["rms_m"]["z2"][1] is None  # JSON without NaN
