@@ -8,12 +8,16 @@ itself (``window.helidyn.lastRenderMs``): from the input event's timestamp to th
 *and* painted (Plotly.react resolved, then the next animation frame).  Each change is a real
 round trip (a harmonic-balance sweep of ``--points`` frequencies, 4 outputs) unless the page
 already holds that exact answer: the peak-vs-e study computes e = 0, 0.05, ..., 0.5 on the same
-grid, so those values come from the page's cache; the summary gives both.
+grid, so those values come from the page's cache; and after each drawn step the page prefetches
+the sweeps one slider step either side (``prefetches`` in the test hook) while it is idle, so a
+step taken after ``--pause-ms`` (default 250 ms: deliberate key presses) usually finds its answer
+in the cache too.  The summary splits the changes into computed after the change, prefetch still
+on its way, and cached; ``--pause-ms 0`` measures back-to-back steps.
 
 Targets: p50 <= 100 ms, p95 <= 250 ms.  The machine is shared: the load average is printed with
 the numbers.
 
-    .venv/bin/python bench/dashboard_latency.py [--changes 30] [--points 500] [--viewer] [--drag]
+    .venv/bin/python bench/dashboard_latency.py [--changes 30] [--points 500] [--pause-ms 250] [--viewer] [--drag]
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ def wait_idle(page: Any) -> None:
     )
 
 
-def sequential(page: Any, changes: int) -> list[dict[str, Any]]:
+def sequential(page: Any, changes: int, pause_ms: int) -> list[dict[str, Any]]:
     page.focus("#asymmetry")
     samples = []
     for step in range(1, changes + 1):
@@ -77,6 +81,8 @@ def sequential(page: Any, changes: int) -> list[dict[str, Any]]:
         )
         samples.append(sample)
         wait_idle(page)  # the time history follows the sweep; let it finish before the next change
+        if pause_ms:
+            page.wait_for_timeout(pause_ms)
     return samples
 
 
@@ -104,6 +110,8 @@ def main() -> None:
     parser.add_argument("--changes", type=int, default=30)
     parser.add_argument("--points", type=int, default=500, choices=[250, 500, 1000, 2000])
     parser.add_argument("--viewport", default="1440x900")
+    parser.add_argument("--pause-ms", type=int, default=250, help="wait between steps once the page is idle")
+    parser.add_argument("--no-prefetch", action="store_true", help="switch the page's prefetch off")
     parser.add_argument("--viewer", action="store_true", help="serve with the 3D viewer on (its panel shown)")
     parser.add_argument("--drag", action="store_true", help="also measure a rapid drag (coalesced requests)")
     args = parser.parse_args()
@@ -130,7 +138,9 @@ def main() -> None:
                     timeout=WAIT_MS * 4,
                 )
                 viewer = page.evaluate("() => window.helidyn.viewer")
-                samples = sequential(page, args.changes)
+                if args.no_prefetch:
+                    page.evaluate("() => { window.helidyn.prefetch = false; }")
+                samples = sequential(page, args.changes, args.pause_ms)
                 drag_result = drag(page, args.changes) if args.drag else None
             finally:
                 page.close()
@@ -138,20 +148,25 @@ def main() -> None:
             browser.close()
 
     load = os.getloadavg()
-    print(f"dashboard latency, input event -> sweep plot painted ({args.points} points, 4 outputs, {args.viewport})")
+    print(
+        f"dashboard latency, input event -> sweep plot painted ({args.points} points, 4 outputs, {args.viewport}, "
+        f"{args.pause_ms} ms between steps, prefetch {'off' if args.no_prefetch else 'on'})"
+    )
     panel = "shown" if viewer else "hidden (viewer off)"
     print(f"viewer panel {panel}; load average {load[0]:.2f} on {os.cpu_count()} CPUs")
     all_ms = [s["ms"] for s in samples]
-    computed = [s["ms"] for s in samples if not s["cached"]]
     print(line("all changes", all_ms))
-    print(line("computed by the API", computed))
-    print(line("answered from the page's cache", [s["ms"] for s in samples if s["cached"]]))
+    computed = [s["ms"] for s in samples if not s["cached"] and not s.get("prefetched")]
+    print(line("computed by the API after the change", computed))
+    print(line("  the prefetch of that value still on its way", [s["ms"] for s in samples if s.get("prefetched")]))
+    print(line("answered from the page's cache (prefetched or seen)", [s["ms"] for s in samples if s["cached"]]))
     phases = ("queue", "api", "wait", "draw", "paint")
     medians = ", ".join(f"{p} {statistics.median(s[p] for s in samples):.0f}" for p in phases)
     print(f"median phases (ms): {medians}")
-    server = [s["server"] for s in samples if not s["cached"] and s["server"] is not None]
+    fresh = [s for s in samples if not s["cached"] and not s.get("prefetched") and s["server"] is not None]
+    server = [s["server"] for s in fresh]
     if server:
-        api = [s["api"] for s in samples if not s["cached"] and s["server"] is not None]
+        api = [s["api"] for s in fresh]
         print(
             f"computed answers: server (Server-Timing) median {statistics.median(server):.0f} ms of the api phase's "
             f"{statistics.median(api):.0f} ms (the rest: network, queueing in the browser, reading the body)"

@@ -73,6 +73,8 @@
     latencies: [],
     renders: { modes: 0, time: 0, peak: 0, df: 0 },
     cacheHits: 0, // sweep answers served from the page's cache (an earlier identical request)
+    prefetches: 0, // sweeps fetched ahead, one slider step either side of the last one drawn
+    prefetch: true, // set false to measure every step as a fresh computation
     lastSweep: null, // the API's answer shown in the sweep plot
     lastSweepRequest: null, // the body that produced it
     lastInputAt: null,
@@ -166,10 +168,83 @@
       if (info) info.cached = true;
       return hit;
     }
-    const answer = await api('/api/sweep', body, signal);
-    sweepCache.set(key, answer);
-    if (sweepCache.size > SWEEP_CACHE_MAX) sweepCache.delete(sweepCache.keys().next().value);
-    return answer;
+    if (pendingSweeps.has(key)) {
+      // a prefetch of this very body is on its way: wait for it rather than ask twice
+      if (info) info.prefetched = true;
+      try {
+        return await pendingSweeps.get(key);
+      } catch (err) {
+        if (!isAbort(err)) throw err; // (an aborted prefetch: ask anew below)
+      }
+    }
+    const request = api('/api/sweep', body, signal);
+    pendingSweeps.set(key, request);
+    try {
+      const answer = await request;
+      sweepCache.set(key, answer);
+      if (sweepCache.size > SWEEP_CACHE_MAX) sweepCache.delete(sweepCache.keys().next().value);
+      return answer;
+    } finally {
+      if (pendingSweeps.get(key) === request) pendingSweeps.delete(key);
+    }
+  }
+  const pendingSweeps = new Map(); // request body -> promise of its answer, while it is being fetched
+
+  /**
+   * Prefetch: once a slider step has been drawn and the live analyses are idle, fetch the sweeps one
+   * slider step either side of it, so that the next keyboard step (or a short drag) is answered from
+   * the cache.  Two requests at most per step, one at a time; errors are left to the live path.
+   */
+  let lastSlider = null;
+  let prefetchCtrl = null;
+  const decimalsOf = (step) => (String(step).split('.')[1] || '').length;
+  function neighbourValues(s) {
+    const range = document.getElementById(s.id);
+    if (!range) return [];
+    const pos = Number(range.value);
+    const out = [];
+    for (const delta of [1, -1]) {
+      if (s.log) {
+        const next = pos + delta;
+        if (next >= 0 && next <= LOG_STEPS) out.push(sliderVal(s, next));
+      } else {
+        const next = Number((pos + delta * s.step).toFixed(decimalsOf(s.step)));
+        if (next >= s.min && next <= s.max) out.push(next);
+      }
+    }
+    return out;
+  }
+  function schedulePrefetch() {
+    const s = lastSlider;
+    if (prefetchCtrl) prefetchCtrl.abort();
+    if (!s || !state.sweepBody || !hook.prefetch) return;
+    const ctrl = (prefetchCtrl = new AbortController());
+    (async () => {
+      const t0 = performance.now();
+      const live = () => sweepChannel.busy || sweepChannel.dirty || timeChannel.busy || timeChannel.dirty;
+      while (live() && performance.now() - t0 < 2000) await sleep(15);
+      for (const value of neighbourValues(s)) {
+        if (ctrl.signal.aborted || live()) return;
+        const saved = state.params[s.key];
+        state.params[s.key] = value; // (restored before anything else runs)
+        let body = null;
+        try {
+          const system = currentSystem(false);
+          if (system) body = sweepRequest(system, twoInputs() ? state.params.asymmetry : null, state.sweepCfg, state.outputs.slice());
+        } finally {
+          state.params[s.key] = saved;
+        }
+        if (!body) continue;
+        const key = JSON.stringify(body);
+        if (sweepCache.has(key) || pendingSweeps.has(key)) continue;
+        hook.prefetches += 1;
+        try {
+          await cachedSweep(body, ctrl.signal);
+        } catch (_) {
+          return;
+        }
+      }
+    })();
   }
 
   /** Draw panels that are off-screen only once they scroll into view. */
@@ -513,10 +588,10 @@
         modesKey,
         run: async (signal) => {
           const t0 = performance.now();
-          const info = { cached: false };
+          const info = { cached: false, prefetched: false };
           const modes = state.modesKey === modesKey && state.modes ? Promise.resolve(state.modes) : api('/api/modes', { system: body.system }, signal);
           const [sweep, modal] = await Promise.all([settle(cachedSweep(body, signal, info)), settle(modes)]);
-          return { sweep, modal, ms: performance.now() - t0, cached: info.cached };
+          return { sweep, modal, ms: performance.now() - t0, cached: info.cached, prefetched: info.prefetched };
         },
       };
     },
@@ -556,7 +631,7 @@
         hook.latencies.push(hook.lastRenderMs);
         hook.lastPhases = {
           queue: meta.sentAt - meta.lastAt, api: meta.answeredAt - meta.sentAt, wait: r0 - meta.answeredAt,
-          draw: r1 - r0, paint: now - r1, cached: result.cached,
+          draw: r1 - r0, paint: now - r1, cached: result.cached, prefetched: result.prefetched,
         };
         if (hook.latencies.length > 500) hook.latencies.shift();
       }
@@ -570,6 +645,7 @@
       }
       await drawWhenVisible('panel-df', renderDynamicFactor);
       drawWhenVisible('panel-peaks', async () => renderSummary());
+      if (!meta.stale) schedulePrefetch();
       if (state.peakAfterSweep) {
         state.peakAfterSweep = false;
         schedulePeak(50);
@@ -785,12 +861,15 @@
     } else {
       yaxis.rangemode = 'tozero';
     }
+    // Fixed margins (no automargin): the plot redraws on every slider step, and automargin costs a
+    // second layout pass whenever the tick labels change width.
+    yaxis.automargin = false;
     return layoutBase({
-      xaxis: { ...AXIS, title: { text: 'Mesh frequency (Hz)', standoff: 6 }, range: [lo, hi], hoverformat: '.1f' },
+      xaxis: { ...AXIS, automargin: false, title: { text: 'Mesh frequency (Hz)', standoff: 6 }, range: [lo, hi], hoverformat: '.1f' },
       yaxis,
       shapes,
       legend: { orientation: 'v', x: 1.01, xanchor: 'left', y: 1, yanchor: 'top', font: { size: 11.5 }, bgcolor: 'rgba(0,0,0,0)', itemwidth: 24 },
-      margin: { l: 62, r: 10, t: 26, b: 44 },
+      margin: { l: 70, r: 10, t: 26, b: 48 },
       uirevision: `${cfg.fMin}|${cfg.fMax}|${cfg.yLog}`,
     });
   }
@@ -1056,6 +1135,7 @@
       const num = field.querySelector('input[type=number]');
       range.addEventListener('input', (ev) => {
         const v = sliderVal(s, range.value);
+        lastSlider = s;
         state.params[s.key] = v;
         num.value = inputText(v);
         range.setAttribute('aria-valuetext', `${inputText(v)} ${s.unit === '–' ? '' : s.unit}`.trim());

@@ -210,6 +210,35 @@ def test_keyboard_steps_the_asymmetry(dashboard: Dashboard) -> None:
     assert max(board.trace_of("y2")["y"]) > 0.1
 
 
+def test_the_next_slider_step_is_prefetched_and_equals_the_api(
+    dashboard: Dashboard, api: httpx.Client, reference: dict[str, Any]
+) -> None:
+    board = dashboard
+    board.page.focus("#asymmetry")
+    count = board.hook("renderCount")
+    board.page.keyboard.press("ArrowRight")  # e = 0.01, computed
+    board.wait_render_after(count, "Math.abs(h.lastSweepRequest.asymmetry - 0.01) < 1e-12")
+    # once idle, the page fetches e = 0.02 and e = 0 ahead (0 is already cached from the start)
+    board.wait("h.prefetches >= 1 && h.inFlight() === 0")
+    board.page.wait_for_timeout(300)
+    count = board.hook("renderCount")
+    board.page.keyboard.press("ArrowRight")  # e = 0.02: from the cache
+    board.wait_render_after(count, "Math.abs(h.lastSweepRequest.asymmetry - 0.02) < 1e-12")
+    phases = board.hook("lastPhases")
+    assert phases["cached"] or phases["prefetched"]
+    shown = board.hook("lastSweep")
+    direct = api_sweep(api, sweep_body(reference, 0.02))
+    assert shown["rms_m"] == direct["rms_m"] and shown["frequency_hz"] == direct["frequency_hz"]
+    # switched off, every step is computed afresh
+    board.page.evaluate("() => { window.helidyn.prefetch = false; }")
+    before = board.hook("prefetches")
+    count = board.hook("renderCount")
+    board.page.keyboard.press("ArrowRight")
+    board.wait_render_after(count, "Math.abs(h.lastSweepRequest.asymmetry - 0.03) < 1e-12")
+    board.page.wait_for_timeout(300)
+    assert board.hook("prefetches") == before
+
+
 def test_a_slow_answer_is_followed_by_the_latest_input_only(dashboard: Dashboard) -> None:
     """Inputs made while an answer is slow coalesce: the latest one is drawn next, older ones never."""
     board = dashboard
