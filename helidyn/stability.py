@@ -287,8 +287,9 @@ def floquet_stability(
     ka_ratios : array_like
         Values of ka/km in [0, 1].
     steps_per_period : int
-        Least number of Strang steps per period (16..4096; default 32, about 2e-3 on ρ).  Low mesh
-        frequencies get more, so that no mode turns by more than a radian per step.
+        Least number of Strang steps per period (16..4096; default 32, about 1e-3 on ρ up to
+        ka/km = 0.5).  Low mesh frequencies get more, so that no mode turns by more than a radian
+        per step, and rows of ka/km above 0.5 (0.7) twice (four times) as many.
 
     Returns
     -------
@@ -335,18 +336,23 @@ def floquet_stability(
             # each frequency gets at least 2π·(ωn_max/ω) steps, in power-of-two bins.
             needed = 2 * math.pi * math.sqrt(float(omega2[active].max())) / omega
             counts = np.maximum(steps_per_period, 2 ** np.ceil(np.log2(np.maximum(needed, 1.0)))).astype(int)
-            for count in np.unique(counts):
-                columns = counts == count
-                group = monodromy_spectral_radius(
-                    omega2[active],
-                    zeta,
-                    participation[:, active],
-                    ka,
-                    assembly.stiffness_phase_rad,
-                    omega[columns],
-                    int(count),
-                )
-                rho[:, columns] = np.maximum(rho[:, columns], group)
+            # The splitting error grows with the kick, ka²: rows of large ka/km get more steps
+            # (against the exact monodromy: about 6e-4 on ρ at ka/km = 0.7, 3e-3 at 0.9 this way).
+            multiples = np.where(ratios > 0.7, 4, np.where(ratios > 0.5, 2, 1))
+            for multiple in np.unique(multiples):
+                rows = multiples == multiple
+                for count in np.unique(counts):
+                    columns = counts == count
+                    group = monodromy_spectral_radius(
+                        omega2[active],
+                        zeta,
+                        participation[:, active],
+                        ka[:, rows],
+                        assembly.stiffness_phase_rad,
+                        omega[columns],
+                        int(count * multiple),
+                    )
+                    rho[np.ix_(rows, columns)] = np.maximum(rho[np.ix_(rows, columns)], group)
         if (~active).any():
             # Mesh-free modes: multipliers of modulus exp(-ζ ωn T).
             passive = np.exp(-zeta * np.sqrt(omega2[~active]).min() * 2 * math.pi / omega)

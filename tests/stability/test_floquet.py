@@ -156,3 +156,27 @@ def test_bad_arguments(reference: helidyn.GearSystem) -> None:
         helidyn.floquet_stability(reference, [100.0], [1.5])
     with pytest.raises(helidyn.ModelError, match="frequencies_hz"):
         helidyn.floquet_stability(reference, [-1.0], [0.1])
+
+
+@pytest.mark.parametrize("f_hz", [1100.0, 2200.0])
+def test_large_stiffness_variation_against_the_integrated_monodromy(f_hz: float) -> None:
+    """ka/km = 0.9: the spectral radius against the monodromy integrated by solve_ivp (DOP853)."""
+    stage = helidyn.apply_parameter(helidyn.reference_stage(), "ka_over_km", 0.9)
+    a = stage.assembly
+    basis = a.elastic_basis
+    r = basis.shape[1]
+    u = a.mesh_vectors @ basis
+    k_support = basis.T @ a.support_stiffness_matrix @ basis
+    c = basis.T @ damping_matrix(stage) @ basis
+    omega = 2 * math.pi * f_hz
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        state = y.reshape(2 * r, 2 * r)
+        k = a.mean_stiffness + a.stiffness_amplitude * np.sin(omega * t + a.stiffness_phase_rad)
+        stiffness = k_support + (u.T * k) @ u
+        return np.vstack([state[r:], -stiffness @ state[:r] - c @ state[r:]]).ravel()
+
+    sol = solve_ivp(rhs, (0, 1 / f_hz), np.eye(2 * r).ravel(), method="DOP853", rtol=1e-11, atol=1e-13)
+    exact = float(np.abs(np.linalg.eigvals(sol.y[:, -1].reshape(2 * r, 2 * r))).max())
+    computed = float(helidyn.floquet_stability(stage, [f_hz], [0.9]).spectral_radius[0, 0])
+    assert computed == pytest.approx(exact, abs=5e-3)
