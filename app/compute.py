@@ -2,23 +2,28 @@
 
 Calls run in a bounded thread pool (numpy releases the GIL in its kernels).
 When the time limit passes, the request is answered with 503 at once and the
-call is stopped at its next progress report.
+call is stopped at its next progress report; so is a call whose client has
+disconnected (the dashboard drops superseded requests), which frees its worker.
 """
 
 from __future__ import annotations
 
 import asyncio
 import threading
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
-from .errors import ComputeTimeoutError
+from .errors import ClientGoneError, ComputeTimeoutError
 
 __all__ = ["AbandonedError", "Computer"]
 
 T = TypeVar("T")
 Progress = Callable[[int, int], None]
+
+
+#: How often a waiting request checks whether its client is still there (s).
+POLL_S = 0.2
 
 
 class AbandonedError(Exception):
@@ -42,8 +47,14 @@ class Computer:
                 self._executor = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="helidyn-compute")
             return self._executor
 
-    async def run(self, function: Callable[[Progress], T]) -> T:
-        """Run ``function(progress)`` in a worker; ``progress`` raises once the call is abandoned."""
+    async def run(
+        self, function: Callable[[Progress], T], disconnected: Callable[[], Awaitable[bool]] | None = None
+    ) -> T:
+        """Run ``function(progress)`` in a worker; ``progress`` raises once the call is abandoned.
+
+        ``disconnected`` (``Request.is_disconnected``) is polled while waiting: a call whose client
+        has gone is abandoned too.
+        """
         abandoned = threading.Event()
 
         def progress(_done: int, _total: int) -> None:
@@ -52,8 +63,20 @@ class Computer:
 
         loop = asyncio.get_running_loop()
         future = loop.run_in_executor(self.executor, function, progress)
+        deadline = loop.time() + self.time_limit_s
         try:
-            return await asyncio.wait_for(future, timeout=self.time_limit_s)
+            if disconnected is None:
+                return await asyncio.wait_for(future, timeout=self.time_limit_s)
+            while True:
+                remaining = deadline - loop.time()
+                if remaining <= 0:
+                    raise TimeoutError
+                done, _ = await asyncio.wait({future}, timeout=min(POLL_S, remaining))
+                if done:
+                    return future.result()
+                if await disconnected():
+                    abandoned.set()
+                    raise ClientGoneError
         except TimeoutError:
             abandoned.set()
             raise ComputeTimeoutError(self.time_limit_s) from None

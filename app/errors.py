@@ -19,7 +19,14 @@ from starlette.routing import Match
 
 from helidyn import ConvergenceError, HelidynError, ModelError
 
-__all__ = ["ComputeTimeoutError", "allowed_methods", "field_to_loc", "install_handlers", "method_not_allowed"]
+__all__ = [
+    "ClientGoneError",
+    "ComputeTimeoutError",
+    "allowed_methods",
+    "field_to_loc",
+    "install_handlers",
+    "method_not_allowed",
+]
 
 
 class ComputeTimeoutError(Exception):
@@ -28,6 +35,10 @@ class ComputeTimeoutError(Exception):
     def __init__(self, limit_s: float) -> None:
         super().__init__(f"the computation took longer than the {limit_s:g} s limit; ask for less")
         self.limit_s = limit_s
+
+
+class ClientGoneError(Exception):
+    """The client disconnected while its computation ran; the computation was stopped."""
 
 
 _PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
@@ -119,6 +130,11 @@ def install_handlers(app: FastAPI) -> None:
     async def other_error(_: Request, error: HelidynError) -> JSONResponse:
         item = {"loc": ["body"], "msg": str(error), "type": "helidyn_error", "input": None}
         return JSONResponse(status_code=422, content={"detail": [item]})
+
+    @app.exception_handler(ClientGoneError)
+    async def client_gone(_: Request, error: ClientGoneError) -> JSONResponse:
+        # nobody reads this answer; 499 ("client closed request") keeps it apart in access logs
+        return JSONResponse(status_code=499, content={"detail": "the client disconnected; the computation was stopped"})
 
     @app.exception_handler(ComputeTimeoutError)
     async def timeout(_: Request, error: ComputeTimeoutError) -> JSONResponse:

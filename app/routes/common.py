@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import hmac
+from collections.abc import Callable
+from typing import TypeVar
 
 from fastapi import HTTPException, Request
 
 import helidyn
 from helidyn import GearSystem, ModelError
 
-from ..compute import Computer
+from ..compute import Computer, Progress
 from ..schemas import AnalysisRequest
 from ..settings import Settings
 
 __all__ = ["computer", "require_token", "settings", "system_of"]
+
+T = TypeVar("T")
 
 
 def system_of(body: AnalysisRequest) -> GearSystem:
@@ -32,9 +36,20 @@ def system_of(body: AnalysisRequest) -> GearSystem:
     return system
 
 
-def computer(request: Request) -> Computer:
-    result: Computer = request.app.state.computer
-    return result
+class _RequestComputer:
+    """The app's computer, bound to one request: its call stops when the client disconnects."""
+
+    def __init__(self, computer: Computer, request: Request) -> None:
+        self._computer = computer
+        self._request = request
+
+    async def run(self, function: Callable[[Progress], T]) -> T:
+        return await self._computer.run(function, disconnected=self._request.is_disconnected)
+
+
+def computer(request: Request) -> _RequestComputer:
+    app_computer: Computer = request.app.state.computer
+    return _RequestComputer(app_computer, request)
 
 
 def settings(request: Request) -> Settings:

@@ -59,3 +59,30 @@ def test_slow_request_does_not_block_others() -> None:
             assert not slow.done()  # the health checks really overlapped the computation
             assert slow.result(timeout=60).status_code == 200
         assert fast_elapsed < 1.0, fast_elapsed
+
+
+def test_a_request_whose_client_left_frees_its_worker() -> None:
+    """One compute worker: a long nonlinear sweep whose client gives up must not hold it."""
+    slow = {
+        "system": helidyn.reference_stage().with_input_torque(50.0).to_dict(),
+        "backlash_m": 40e-6,
+        "f_min_hz": 2000.0,
+        "f_max_hz": 3400.0,
+        "n_points": 100,
+        "steps_per_period": 1024,  # tens of seconds of work
+    }
+    with live_server(Settings(workers=1, time_limit_s=120.0)) as url:
+        with httpx.Client(base_url=url, timeout=httpx.Timeout(30.0, read=1.0)) as impatient:
+            try:
+                impatient.post("/api/nonlinear-sweep", json=slow)
+            except httpx.ReadTimeout:
+                pass
+            else:
+                raise AssertionError("the slow sweep answered within a second")
+        started = time.monotonic()
+        with httpx.Client(base_url=url, timeout=30.0) as http:
+            answer = http.post("/api/modes", json={})
+        waited = time.monotonic() - started
+        assert answer.status_code == 200
+        # the abandoned sweep stops at its next point (~0.1-1 s at 1024 steps); finishing it would take > 20 s
+        assert waited < 8.0, waited
