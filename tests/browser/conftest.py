@@ -8,10 +8,13 @@ from __future__ import annotations
 import os
 import shutil
 from collections.abc import Iterator
+from typing import Any
 
+import httpx
 import pytest
 
 from helidyn_app import Settings
+from tests.browser.dashboard_page import VIEWPORT, WAIT_MS
 from tests.live_server import live_server
 
 CHROMIUM = os.environ.get("HELIDYN_CHROMIUM", "/usr/bin/chromium")
@@ -44,3 +47,27 @@ def browser() -> Iterator[object]:
 def live_url() -> Iterator[str]:
     with live_server(Settings()) as url:
         yield url
+
+
+@pytest.fixture
+def api(live_url: str) -> Iterator[httpx.Client]:
+    with httpx.Client(base_url=live_url, timeout=WAIT_MS / 1000) as client:
+        yield client
+
+
+@pytest.fixture
+def reference(api: httpx.Client) -> dict[str, Any]:
+    answer = api.get("/api/presets/reference")
+    answer.raise_for_status()
+    result: dict[str, Any] = answer.json()
+    return result
+
+
+@pytest.fixture(scope="module")
+def context(browser: Any) -> Iterator[Any]:
+    """One browser context per module: its HTTP cache keeps plotly.js (pages are still one per test)."""
+    instance = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    try:
+        yield instance
+    finally:
+        instance.close()

@@ -18,47 +18,19 @@ import pytest
 
 import helidyn
 from helidyn.response import linear_frequencies
-from tests.browser.test_dashboard import VIEWPORT, WAIT_MS, Dashboard, unexpected
+from tests.browser.dashboard_page import DEFAULT_OUTPUTS, WAIT_MS, Dashboard, open_dashboard, unexpected
 
-DEFAULT_OUTPUTS = ["z2", "u2", "y2", "wy2"]
 TYPE_COLOR = {"A": "#d92d20", "B": "#1d5fd6", None: "#98a2b3"}
 
 
 @pytest.fixture
-def api(live_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=live_url, timeout=WAIT_MS / 1000) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def context(browser: Any) -> Iterator[Any]:
-    instance = browser.new_context(viewport=VIEWPORT)
-    try:
-        yield instance
-    finally:
-        instance.close()
-
-
-@pytest.fixture
 def board(context: Any, live_url: str) -> Iterator[Dashboard]:
-    page = context.new_page()
-    page.set_default_timeout(WAIT_MS)
-    dashboard = Dashboard(page)
-
-    def on_console(message: Any) -> None:
-        if message.type == "error":
-            dashboard.console_errors.append(f"{message.text} @ {message.location.get('url', '')}")
-
-    page.on("console", on_console)
-    page.on("pageerror", lambda error: dashboard.page_errors.append(str(error)))
-    try:
-        page.goto(live_url + "/", timeout=WAIT_MS)
-        dashboard.wait(
-            "h.ready && h.renderCount > 0 && h.renders.modes > 0 && h.renders.peak > 0 && h.inFlight() === 0"
-        )
-        yield dashboard
-    finally:
-        page.close()
+    with open_dashboard(
+        context,
+        live_url,
+        "h.ready && h.renderCount > 0 && h.renders.modes > 0 && h.renders.peak > 0 && h.inFlight() === 0",
+    ) as board:
+        yield board
 
 
 def reference_dict() -> dict[str, Any]:

@@ -18,54 +18,19 @@ import httpx
 import numpy as np
 import pytest
 
-from tests.browser.test_dashboard import VIEWPORT, WAIT_MS, Dashboard, unexpected
+from tests.browser.dashboard_page import DEFAULT_OUTPUTS, WAIT_MS, Dashboard, open_dashboard, unexpected
 
-DEFAULT_OUTPUTS = ["z2", "u2", "y2", "wy2"]
 DOFS = [c + g for g in ("2", "1", "3") for c in ("x", "y", "z", "wx", "wy", "u")]  # the reference stage's
 
 
 @pytest.fixture
-def api(live_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=live_url, timeout=WAIT_MS / 1000) as client:
-        yield client
-
-
-@pytest.fixture
-def reference(api: httpx.Client) -> dict[str, Any]:
-    answer = api.get("/api/presets/reference")
-    answer.raise_for_status()
-    return answer.json()
-
-
-@pytest.fixture(scope="module")
-def context(browser: Any) -> Iterator[Any]:
-    instance = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
-    try:
-        yield instance
-    finally:
-        instance.close()
-
-
-@pytest.fixture
 def board(context: Any, live_url: str) -> Iterator[Dashboard]:
-    page = context.new_page()
-    page.set_default_timeout(WAIT_MS)
-    dashboard = Dashboard(page)
-
-    def on_console(message: Any) -> None:
-        if message.type == "error":
-            dashboard.console_errors.append(f"{message.text} @ {message.location.get('url', '')}")
-
-    page.on("console", on_console)
-    page.on("pageerror", lambda error: dashboard.page_errors.append(str(error)))
-    try:
-        page.goto(live_url + "/", timeout=WAIT_MS)
-        dashboard.wait("h.ready && h.renderCount > 0 && h.renders.modes > 0")
-        yield dashboard
-    finally:
-        # a computation still running would hold a server worker for the next test: let it finish
-        page.wait_for_function("() => !window.helidyn.nonlinearBusy()", timeout=WAIT_MS)
-        page.close()
+    with open_dashboard(context, live_url, "h.ready && h.renderCount > 0 && h.renders.modes > 0") as board:
+        try:
+            yield board
+        finally:
+            # a computation still running would hold a server worker for the next test: let it finish
+            board.page.wait_for_function("() => !window.helidyn.nonlinearBusy()", timeout=WAIT_MS)
 
 
 def nonlinear_body(system: dict[str, Any], f_min: float, f_max: float, backlash_um: float | None) -> dict[str, Any]:
