@@ -56,7 +56,10 @@ ProgressCallback = Callable[[int, int], None]
 
 # --------------------------------------------------------------------------- inputs
 def as_frequencies(frequencies_hz: float | Sequence[float] | np.ndarray, name: str = "frequencies_hz") -> np.ndarray:
-    """Validate mesh frequencies: a non-empty 1-D list of positive finite numbers."""
+    """Validate mesh frequencies: a non-empty 1-D list of positive finite numbers up to 1e9 Hz.
+
+    The upper bound is far above any gear mesh and keeps (h·ω)² finite in the harmonic balance.
+    """
     try:
         values = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
     except (TypeError, ValueError):
@@ -67,7 +70,14 @@ def as_frequencies(frequencies_hz: float | Sequence[float] | np.ndarray, name: s
     if bad.any():
         first = values[np.argmax(bad)]
         raise ModelError(f"{name} must be positive and finite, got {first!r}", field=name, value=float(first))
+    if values.max() > MAX_FREQUENCY_HZ:
+        largest = float(values.max())
+        raise ModelError(f"{name} must be at most {MAX_FREQUENCY_HZ:g} Hz, got {largest:g}", field=name, value=largest)
     return values
+
+
+#: The largest mesh frequency accepted (Hz).
+MAX_FREQUENCY_HZ = 1e9
 
 
 #: Outputs shown by default: the output gear's axial, torsional, transverse and tilt DOFs.

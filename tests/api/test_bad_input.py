@@ -183,3 +183,19 @@ def test_no_token_configured_means_open() -> None:
     app.router.routes.insert(0, app.router.routes.pop())
     with TestClient(app) as open_client:
         assert open_client.post("/api/test-guarded").status_code == 200
+
+
+@pytest.mark.parametrize(
+    ("path", "body"),
+    [
+        ("/api/sweep", {"frequencies_hz": [1000.0, 1e200]}),
+        ("/api/sweep", {"f_min_hz": 10.0, "f_max_hz": 1e200, "n_points": 3}),
+        ("/api/time-history", {"f_mesh_hz": 1e200}),
+        ("/api/nonlinear-sweep", {"frequencies_hz": [1e12]}),
+    ],
+)
+def test_absurd_frequencies_are_refused_by_field(client: TestClient, path: str, body: dict[str, Any]) -> None:
+    # (found by the schema fuzzer: (h·ω)² overflowed in the harmonic balance)
+    answer = client.post(path, json=body)
+    assert answer.status_code == 422, answer.text
+    assert "at most 1e+09 Hz" in answer.json()["detail"][0]["msg"]
