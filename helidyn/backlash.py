@@ -152,11 +152,14 @@ class _Integrator:
         self.c = basis.T @ damping_matrix(system) @ basis
         self.load = basis.T @ a.static_load
         full = self.k_support + (u.T * self.k_mean) @ u
+        self.full_contact_stiffness = full
         # Velocity scale: the state is (η, η̇/ω_s) so that both halves are of one size.
         self.w_s = math.sqrt(float(np.linalg.eigvalsh(full)[-1]))
         self.obs = np.zeros((2 * m, 2 * r))  # (δ + e, δ̇ + ė) = obs @ y
         self.obs[:m, :r] = u
         self.obs[m:, r:] = self.w_s * u
+        self.s_obs = self.obs.copy()  # S: S y = (δ + e, h·(δ̇ + ė)), the Hermite data's scaling
+        self.s_obs[m:] *= self.h
         self._ops: dict[tuple[tuple[int, ...], float], _StepOperator] = {}
         self._modes: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {} if modes is None else modes
         self._bounds: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
@@ -268,15 +271,13 @@ class _Integrator:
         k_var, k_rate, e, e_rate = self.excitation(t_end)
         m = self.m
         d_mats, d_vecs = self.contact_law(pattern, k_var, k_rate, e, e_rate)
-        # (δ, h δ̇) = S y - ε with S = diag(1, h) obs
-        s_obs = self.obs.copy()
-        s_obs[m:] *= self.h
+        # (δ, h δ̇) = S y - ε
         eps = np.concatenate([e, self.h * e_rate], axis=1)
-        lhs = np.eye(2 * m) - d_mats @ (s_obs @ op.g1)
+        lhs = np.eye(2 * m) - d_mats @ (self.s_obs @ op.g1)
         inv = np.linalg.inv(lhs)
-        q = inv @ (d_mats @ s_obs)
-        s = np.einsum("nij,nj->ni", inv, d_vecs - np.einsum("nij,nj->ni", d_mats, eps))
-        return q, s, d_mats, d_vecs - np.einsum("nij,nj->ni", d_mats, eps)
+        q = inv @ (d_mats @ self.s_obs)
+        d_free = d_vecs - np.einsum("nij,nj->ni", d_mats, eps)
+        return q, np.einsum("nij,nj->ni", inv, d_free), d_mats, d_free
 
     def grid(self, pattern: tuple[int, ...]) -> _GridMaps:
         """The affine map y_{j+1} = T_j y_j + c_j of every grid step in ``pattern`` (cached)."""
@@ -284,7 +285,7 @@ class _Integrator:
         if cached is None:
             op = self.operator(pattern, self.h)
             q, s, d_mats, d_free = self.end_solve(op, pattern, self.grid_t)
-            s_obs = self._s_obs()
+            s_obs = self.s_obs
             # x_j = D_j S y_j + (d_j − D_j ε_j); the step's end solve uses time t_{j+1}
             after = np.eye(2 * self.r)[None] + op.g1[None] @ q[1:]
             transition = after @ (op.e[None] + op.g0[None] @ (d_mats[:-1] @ s_obs))
@@ -293,11 +294,6 @@ class _Integrator:
             cached = _GridMaps(transition, offset)
             self._grid[pattern] = cached
         return cached
-
-    def _s_obs(self) -> np.ndarray:
-        s_obs = self.obs.copy()
-        s_obs[self.m :] *= self.h
-        return s_obs
 
     def sub_step(
         self, pattern: tuple[int, ...], t0: float, y0: np.ndarray, x0: np.ndarray, h: float, jacobian: bool
@@ -311,7 +307,7 @@ class _Integrator:
         jac = None
         if jacobian:
             d0, _ = self.contact_law(pattern, *self.excitation(np.array([t0])))
-            jac = (np.eye(2 * self.r) + op.g1 @ q[0]) @ (op.e + op.g0 @ (d0[0] @ self._s_obs()))
+            jac = (np.eye(2 * self.r) + op.g1 @ q[0]) @ (op.e + op.g0 @ (d0[0] @ self.s_obs))
         return y1, x1, jac
 
     # ------------------------------------------------------------ contact patterns
@@ -362,7 +358,7 @@ class _Integrator:
         any_nonlinear = bool(self.nonlinear.any())
         e_grid, erate_grid = self._grid_excitation[2], self._grid_excitation[3]
         eps_grid = np.concatenate([e_grid, h * erate_grid], axis=1)  # (n_steps + 1, 2m)
-        s_obs = self._s_obs()
+        s_obs = self.s_obs
         switches = 0
         chunk = 16
         for period in range(periods):
@@ -827,8 +823,7 @@ def _spectral_radius(jacobian: np.ndarray | None) -> float:
 
 def _static_state(integ: _Integrator) -> np.ndarray:
     """Static equilibrium with every mesh on its drive flank (the linear static load plus b/2 of travel)."""
-    stiffness = integ.k_support + (integ.u.T * integ.k_mean) @ integ.u
-    eta = np.linalg.solve(stiffness, integ.load + integ.u.T @ (integ.k_mean * integ.half_gap))
+    eta = np.linalg.solve(integ.full_contact_stiffness, integ.load + integ.u.T @ (integ.k_mean * integ.half_gap))
     return np.concatenate([eta, np.zeros(integ.r)])
 
 
@@ -1206,6 +1201,7 @@ def nonlinear_sweep(
             value=list(directions),
         )
     static_force = static_response(system).mesh_force_n
+    modes: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}  # per contact pattern, whatever the frequency
     total = len(freqs) * len(wanted)
     done = 0
     branches: dict[str, NonlinearBranch] = {}
@@ -1214,7 +1210,7 @@ def nonlinear_sweep(
         results: dict[int, NonlinearSteadyState] = {}
         state: np.ndarray | None = None
         for i in order:
-            integ = _Integrator(system, float(freqs[i]), steps)
+            integ = _Integrator(system, float(freqs[i]), steps, modes)
             y_static = _static_state(integ)
             solver = _Solver(integ, _state_scale(integ, y_static))
             try:
@@ -1281,9 +1277,7 @@ def simulate_backlash(
         projector = integ.basis.T * system.assembly.mass_diag  # η = Bᵀ M x
         y0 = np.concatenate([projector @ x0, projector @ v0 / integ.w_s])
     if periods is None:
-        omega2, _ = system.assembly.elastic_modes
-        decay_rate = system.damping_ratio * math.sqrt(float(omega2[0]))
-        periods = max(1, math.ceil(math.log(1e8) / decay_rate * f_hz))
+        raise ModelError("periods must be given for a transient", field="periods", value=None)  # simulate() sets it
     total = periods
 
     def each_period(done: int) -> None:

@@ -193,31 +193,27 @@ def simulate(
         )
     if periods is not None and (isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1):
         raise ModelError(f"periods must be a positive integer, got {periods!r}", field="periods", value=periods)
-    omega = 2 * math.pi * f_hz
-    report = _Report(progress)
-    if any(mesh.backlash_m > 0 for mesh in system.meshes):
-        from .backlash import simulate_backlash
-
-        if method == "shooting" and initial_state is not None:
-            raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
-        history = simulate_backlash(
-            system, f_hz, periods, method, samples_per_period, initial_state, steps_per_period, report.at
-        )
-        report.finish()
-        return history
-    if method == "shooting":
-        if initial_state is not None:
-            raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
-        history = _shooting(system, f_hz, omega, periods or 1, samples_per_period, rtol, report)
-        report.finish()
-        return history
-    if periods is None:
+    if method == "shooting" and initial_state is not None:
+        raise ModelError("initial_state applies to method='transient' only", field="initial_state", value=None)
+    if method == "transient" and periods is None:
         omega2, _ = system.assembly.elastic_modes
         decay_rate = system.damping_ratio * math.sqrt(float(omega2[0]))
         if decay_rate <= 0:
             raise ModelError("an undamped system never settles: give periods explicitly", field="periods", value=None)
         periods = max(1, math.ceil(math.log(1e8) / decay_rate * f_hz))
-    history = _transient(system, f_hz, omega, periods, samples_per_period, initial_state, rtol, report)
+    omega = 2 * math.pi * f_hz
+    report = _Report(progress)
+    if any(mesh.backlash_m > 0 for mesh in system.meshes):
+        from .backlash import simulate_backlash
+
+        history = simulate_backlash(
+            system, f_hz, periods, method, samples_per_period, initial_state, steps_per_period, report.at
+        )
+    elif method == "shooting":
+        history = _shooting(system, f_hz, omega, periods or 1, samples_per_period, rtol, report)
+    else:
+        assert periods is not None
+        history = _transient(system, f_hz, omega, periods, samples_per_period, initial_state, rtol, report)
     report.finish()
     return history
 
